@@ -29,6 +29,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import scipy.linalg
 
 
 def dynamic_stiffness(M: np.ndarray, C: np.ndarray, K: np.ndarray, omega: np.ndarray) -> np.ndarray:
@@ -77,3 +78,36 @@ def first_order_matrix(M: np.ndarray, K: np.ndarray, C: np.ndarray) -> np.ndarra
     n = M.shape[0]
     mass = np.diag(M)
     return np.block([[np.zeros((n, n)), np.eye(n)], [-K / mass[:, None], -C / mass[:, None]]])
+
+
+def modal_resolvent(
+    M: np.ndarray, C: np.ndarray, K: np.ndarray, damped: bool | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Modal form (λ, L, R) of the dynamic flexibility, (K − ω²M + iωC)⁻¹ = L diag(1/(iω − λ)) R
+    for every ω, or None when it would be ill-conditioned (``damped`` default: C ≠ 0).
+
+    Notes
+    -----
+    Undamped (C = 0): from K φ = ω_r² M φ with φᵀMφ = I, the flexibility is
+    Σ_r φ_r φ_rᵀ / (ω_r² − ω²) = Σ_r φ_r φ_rᵀ/(2iω_r) · [1/(iω − iω_r) − 1/(iω + iω_r)],
+    so λ = ±iω_r, L = [Φ, Φ], R = [Φᵀ/(2iω_r); −Φᵀ/(2iω_r)]. Damped: the eigen-decomposition
+    A = Ψ Λ Ψ⁻¹ of the first-order matrix A (:func:`first_order_matrix`) gives L = Ψ[:n],
+    R = (Ψ⁻¹)[:, n:] M⁻¹. None is returned when Ψ is ill-conditioned (nearly defective, e.g.
+    critically damped modes) or K is not positive definite; callers then solve directly.
+    """
+    n = M.shape[0]
+    mass = np.diag(M)
+    if not (np.any(C) if damped is None else damped):
+        w2, phi = scipy.linalg.eigh(K, M)
+        if w2.min() <= 0:
+            return None
+        wr = np.sqrt(w2)
+        lam = np.concatenate([1j * wr, -1j * wr])
+        L = np.hstack([phi, phi]).astype(complex)
+        Rt = phi.T / (2j * wr[:, None])
+        return lam, L, np.vstack([Rt, -Rt])
+    lam, psi = np.linalg.eig(first_order_matrix(M, K, C))
+    if np.linalg.cond(psi) > 1e6:
+        return None
+    R = np.linalg.solve(psi, np.vstack([np.zeros((n, n)), np.diag(1.0 / mass)]))
+    return lam, psi[:n], R

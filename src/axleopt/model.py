@@ -39,9 +39,13 @@ from functools import cached_property
 
 import casadi as ca
 import numpy as np
-import scipy.linalg
 
-from .dynamics import dynamic_stiffness_real, first_order_matrix, harmonic_load_real, outputs_real
+from .dynamics import (
+    dynamic_stiffness_real,
+    harmonic_load_real,
+    modal_resolvent,
+    outputs_real,
+)
 from .elements import Assembly, Body, Element
 from .params import DAMPING_NAMES, STIFFNESS_NAMES, CoachParams, G, load_fraction
 
@@ -225,7 +229,8 @@ class NumericModel:
 
     @cached_property
     def modal_kernel(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-        """Modal form of the dynamic flexibility, or None when it would be ill-conditioned.
+        """Modal form of the dynamic flexibility, or None when it would be ill-conditioned
+        (:func:`axleopt.dynamics.modal_resolvent`).
 
         Returns (λ, L, R) with (K − ω²M + iωC)⁻¹ = L diag(1/(iω − λ)) R for every ω.
 
@@ -238,22 +243,7 @@ class NumericModel:
         L = Ψ[:n], R = (Ψ⁻¹)[:, n:] M⁻¹. None is returned when Ψ is ill-conditioned (nearly
         defective, e.g. critically damped modes); callers then solve directly.
         """
-        n = self.M.shape[0]
-        mass = np.diag(self.M)
-        if not np.any(self.C) and not np.any(self.C_u):
-            w2, phi = scipy.linalg.eigh(self.K, self.M)
-            if w2.min() <= 0:
-                return None
-            wr = np.sqrt(w2)
-            lam = np.concatenate([1j * wr, -1j * wr])
-            L = np.hstack([phi, phi]).astype(complex)
-            Rt = phi.T / (2j * wr[:, None])
-            return lam, L, np.vstack([Rt, -Rt])
-        lam, psi = np.linalg.eig(first_order_matrix(self.M, self.K, self.C))
-        if np.linalg.cond(psi) > 1e6:
-            return None
-        R = np.linalg.solve(psi, np.vstack([np.zeros((n, n)), np.diag(1.0 / mass)]))
-        return lam, psi[:n], R
+        return modal_resolvent(self.M, self.C, self.K, bool(np.any(self.C) or np.any(self.C_u)))
 
     @classmethod
     def from_assembly(

@@ -9,7 +9,7 @@ the dofs and outputs that a harmonic can reach (:func:`excited_structure`).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple, Protocol
 
@@ -32,11 +32,41 @@ IPOPT_DEFAULTS: dict[str, Any] = {
 }
 
 
+#: Ipopt options of a warm-started solve (multipliers and primal point from an earlier solve of a
+#: nearby problem): keep the start, its multipliers and a small barrier parameter.
+WARM_START_OPTIONS: dict[str, Any] = {
+    "ipopt.warm_start_init_point": "yes",
+    "ipopt.warm_start_bound_push": 1e-6,
+    "ipopt.warm_start_bound_frac": 1e-6,
+    "ipopt.warm_start_slack_bound_push": 1e-6,
+    "ipopt.warm_start_slack_bound_frac": 1e-6,
+    "ipopt.warm_start_mult_bound_push": 1e-6,
+    "ipopt.mu_init": 1e-4,
+}
+
+
 def ipopt_options(user: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """:data:`IPOPT_DEFAULTS` updated by the user's options."""
     opts = dict(IPOPT_DEFAULTS)
     opts.update(dict(user or {}))
     return opts
+
+
+@dataclass(frozen=True)
+class WarmStart:
+    """The multipliers of an earlier solve, for Ipopt's warm start of a nearby problem.
+
+    Attributes
+    ----------
+    lam_g : dict
+        Row key (the formulation's ``row_keys``) -> constraint multiplier; rows of the new problem
+        without a key here start at 0.
+    lam_x : ndarray
+        Multipliers of the bounds of (x, t).
+    """
+
+    lam_g: dict[Hashable, float]
+    lam_x: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -64,6 +94,8 @@ class NLPSolution:
         Values of the problem's extra constraints (order of ``PeakProblem.extra``).
     mean_square_values : ndarray
         Mean-square rows of the random-track ride constraints, concatenated (row / limit, ≤ 1).
+    warm : WarmStart or None
+        The solution's multipliers by row key (formulations that support warm starts).
     """
 
     w: np.ndarray
@@ -76,19 +108,32 @@ class NLPSolution:
     g: np.ndarray
     extra_values: np.ndarray
     mean_square_values: np.ndarray
+    warm: WarmStart | None = None
 
 
 def ipopt_solution(
-    solver: ca.Function, sol: dict, wall: float, nv: int, extra: slice, mean_square: slice
+    solver: ca.Function,
+    sol: dict,
+    wall: float,
+    nv: int,
+    extra: slice,
+    mean_square: slice,
+    row_keys: Sequence[Hashable] | None = None,
 ) -> NLPSolution:
     """An Ipopt solution; ``success`` is ``solver.stats()["success"]``. ``extra`` and
-    ``mean_square`` locate those rows in the constraint vector."""
+    ``mean_square`` locate those rows in the constraint vector; with ``row_keys`` (one per row)
+    the multipliers are kept for a warm start."""
     stats = solver.stats()
     w = np.array(sol["x"]).ravel()
     g = np.array(sol["g"]).ravel()
+    warm = None
+    if row_keys is not None:
+        lam = np.array(sol["lam_g"]).ravel()
+        warm = WarmStart(dict(zip(row_keys, lam.tolist(), strict=True)),
+                         np.array(sol["lam_x"]).ravel()[: nv + 1])  # fmt: skip
     return NLPSolution(
         w, w[:nv], float(w[nv]), bool(stats["success"]), str(stats["return_status"]),
-        int(stats.get("iter_count", -1)), wall, g, g[extra], g[mean_square],
+        int(stats.get("iter_count", -1)), wall, g, g[extra], g[mean_square], warm,
     )  # fmt: skip
 
 
@@ -109,8 +154,9 @@ class PeakFormulation(Protocol):
     #: Time spent building the NLP [s].
     build_time_s: float
 
-    def solve(self, x0: np.ndarray) -> NLPSolution:
-        """Run Ipopt from the scaled design ``x0`` (clipped into the bounds)."""
+    def solve(self, x0: np.ndarray, warm: WarmStart | None = None) -> NLPSolution:
+        """Run Ipopt from the scaled design ``x0`` (clipped into the bounds); ``warm``: the
+        multipliers of an earlier solve (formulations without warm starts ignore it)."""
         ...
 
 

@@ -1,14 +1,36 @@
-"""The multi-start driver: phase 1, grid refinement, selection and the active set.
+"""The multi-start driver: the exchange (active-set) method or grid refinement, selection and the
+active set.
 
 Notes
 -----
-Phase 1 solves every start on the base grids. Phase 2 takes the converged starts in the order of
-their verified objective (:func:`~axleopt.tune.verify.verify`, numpy, grids ≥ 10x finer) and
-refines each: while the verified peak exceeds the optimiser's t by more than ``peak_tolerance`` or
-a verified constraint is violated by more than 0.1 %, the speeds of the offending fine-grid local
-maxima are added to the optimiser's grid and the problem is solved again, warm-started. A start
-is skipped once its phase-1 verified objective is no better than the best verified design so
-far. The best verified feasible design wins; a run in which no start qualifies has failed
+**Exchange (``SolverOptions.rows = "exchange"``, default).** The rows of the epigraph problem are
+the verification grid's: every speed of every sweep's fine grid, every mean-square constraint.
+Only few of them are ever near active, so the NLP holds a working set :class:`RowSet`:
+
+1. at the start design, the speeds of each sweep's local maxima (per output, on the fine grid)
+   at ≥ :data:`NEAR_FRACTION` of their level (objective sweeps: the worst objective item;
+   constraint sweeps: their limit), and the mean-square constraints at ≥ that fraction of their
+   limit; extra constraints (:class:`~axleopt.tune.spec.ExtraConstraint`) are always held;
+2. solve; verify the design on the fine grids (:func:`~axleopt.tune.verify.verify`, numpy, an
+   independent path) and every mean-square constraint by the numpy fast path;
+3. if a local maximum exceeds the optimiser's t (objective) or its limit (constraints) by more
+   than :data:`EXCHANGE_TOLERANCE`, add its speed, and the local maxima near their level at the
+   new design, and solve again, warm-started (primal point and Ipopt multipliers by row key,
+   :class:`~axleopt.tune.formulation.WarmStart`); repeat until the verification holds.
+
+At the end the optimiser's t is a lower bound of the optimum of the problem on all fine-grid rows
+(fewer rows: a relaxation) and the verified peak an upper bound (the design is feasible on all of
+them): the two agree within :data:`EXCHANGE_TOLERANCE`, so the answer is the fine-grid optimum (in
+its basin), not a coarse-grid one. Each start's working set carries over to the next start.
+
+**Grid refinement (``rows = "all"``).** Phase 1 solves every start on the base grids. Phase 2
+takes the converged starts in the order of their verified objective and refines each: while the
+verified peak exceeds the optimiser's t by more than ``peak_tolerance`` or a verified constraint
+is violated by more than 0.1 %, the speeds of the offending fine-grid local maxima are added and
+the problem is solved again, warm-started. A start is skipped once its phase-1 verified objective
+is no better than the best verified design so far.
+
+Either way the best verified feasible design wins; a run in which no start qualifies has failed
 (``success`` False, never a result).
 """
 
@@ -16,7 +38,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -24,7 +46,7 @@ import numpy as np
 from ..results import json_number
 from .formulation import NLPSolution, PeakFormulation
 from .nlp_full import PeakNLP
-from .nlp_reduced import ReducedPeakNLP
+from .nlp_reduced import NLPCache, ReducedPeakNLP
 from .problem import SolverOptions
 from .spec import PeakProblem, Sweep, local_maxima
 from .verify import Verification, verify
@@ -33,32 +55,48 @@ from .verify import Verification, verify
 FEASIBILITY_TOLERANCE = 1e-3
 #: A constraint item at this fraction of its limit or above is reported as active [-].
 ACTIVE_FRACTION = 0.995
+#: Exchange: a row is held when its local maximum reaches this fraction of its level [-]
+#: (objective rows: of the worst objective item; constraint rows: of their limit).
+NEAR_FRACTION = {"objective": 0.5, "constraint": 0.9}
+#: Exchange: largest verified excess over the optimiser's t, and over a limit, at the end [-].
+EXCHANGE_TOLERANCE = 1e-3
+#: Exchange: a held row whose value falls below this fraction of its level is dropped [-].
+DROP_FRACTION = 0.8
+#: Exchange: re-solve with Ipopt's warm start (multipliers) only when the last design's verified
+#: objective and constraints are within this fraction of the optimiser's (a large change of the
+#: rows restarts better cold, from the last design) [-].
+WARM_GAP = 0.05
+#: Exchange: largest number of re-solves of one start.
+MAX_EXCHANGE_ROUNDS = 12
 
 
 @dataclass(frozen=True)
 class StartResult:
-    """One Ipopt start after its grid refinements.
+    """One Ipopt start after its exchange rounds or grid refinements.
 
     Attributes
     ----------
     x0, x : ndarray
         Scaled start and final design [-].
     success : bool
-        The start converged to a verified feasible design within the peak tolerance.
+        The start converged to a verified feasible design within the tolerance.
     status : str
         Ipopt's last return status.
     iterations : int
-        Ipopt iterations, refinements included.
+        Ipopt iterations, re-solves included.
     wall_time_s : float
-        Solve time, refinements included [s].
+        Solve time, re-solves included [s].
     objective, verified_objective : float
         The optimiser's t and the verified peak on the fine grids [-].
     refinements : int
+        Re-solves (exchange rounds or grid refinements).
     feasible : bool
         Ipopt converged and every verified constraint holds.
     violation : float
         Largest verified relative constraint excess [-].
     message : str
+    rows : int
+        Rows of the last NLP.
     """
 
     x0: np.ndarray
@@ -73,6 +111,7 @@ class StartResult:
     feasible: bool
     violation: float
     message: str = ""
+    rows: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -82,6 +121,7 @@ class StartResult:
             "verified_objective": json_number(self.verified_objective),
             "refinements": self.refinements, "verified_feasible": self.feasible,
             "max_violation": json_number(self.violation), "message": self.message,
+            "nlp_rows": self.rows,
         }  # fmt: skip
 
 
@@ -112,13 +152,13 @@ class PeakResult:
     status : str
     iterations : int
     sweeps : list of Sweep
-        The (refined) grids of the best start.
+        The grids of the best start's last NLP (exchange: its working speeds).
     starts : list of StartResult
     verified : Verification or None
     extra : dict
         Extra constraint name -> value at the solution.
     ride_values : dict
-        ``<constraint>:<row>`` -> :class:`RideValue` (random-track ride rows).
+        ``<constraint>:<row>`` -> :class:`RideValue` (random-track ride rows, numpy path).
     active_bounds, active_constraints : list of str
     timings : dict
         ``build_s``, ``solve_s``, ``total_s`` [s].
@@ -142,6 +182,139 @@ class PeakResult:
     active_constraints: list[str]
     timings: dict[str, float]
     message: str = ""
+
+
+@dataclass(frozen=True)
+class RowSet:
+    """The rows an exchange NLP holds: per sweep of the problem its working speeds [m/s] and which
+    outputs have a row at each ((n_speeds, n_outputs) bool), and the indices of the mean-square
+    constraints held (extra constraints are always held)."""
+
+    speeds: tuple[np.ndarray, ...]
+    masks: tuple[np.ndarray, ...]
+    mean_square: tuple[int, ...]
+
+    def key(self) -> tuple:
+        return (tuple(s.tobytes() for s in self.speeds), tuple(m.tobytes() for m in self.masks),
+                self.mean_square)  # fmt: skip
+
+    def union(self, other: RowSet | None) -> RowSet:
+        if other is None:
+            return self
+        speeds, masks = [], []
+        for va, ma, vb, mb in zip(self.speeds, self.masks, other.speeds, other.masks, strict=True):
+            v = np.union1d(va, vb)
+            m = np.zeros((v.size, ma.shape[1]), bool)
+            m[np.searchsorted(v, va)] |= ma
+            m[np.searchsorted(v, vb)] |= mb
+            speeds.append(v)
+            masks.append(m)
+        return RowSet(tuple(speeds), tuple(masks),
+                      tuple(sorted(set(self.mean_square) | set(other.mean_square))))  # fmt: skip
+
+    def n_speeds(self) -> int:
+        return int(sum(s.size for s in self.speeds))
+
+    def contains(self, other: RowSet) -> bool:
+        """Every row of ``other`` is held here."""
+        return self.union(other).n_rows() == self.n_rows() and set(other.mean_square) <= set(
+            self.mean_square
+        )
+
+    def keep(self, problem: PeakProblem, chk: Check, level: float, factor: float) -> RowSet:
+        """The rows whose value at the checked design is ≥ factor × their level (objective rows:
+        ``level``; constraint rows: their limit); the others are dropped."""
+        speeds, masks = [], []
+        for sw, v, m in zip(problem.sweeps, self.speeds, self.masks, strict=True):
+            e = chk.ver.sweeps[sw.name]
+            idx = np.clip(np.searchsorted(np.round(e.speeds, 9), v), 0, e.speeds.size - 1)
+            lev = (
+                np.full(len(sw.outputs), level) if sw.is_objective else np.asarray(sw.limit, float)
+            )
+            m = m & (e.amplitude[idx] >= factor * lev[None, :])
+            held = m.any(axis=1)
+            speeds.append(v[held])
+            masks.append(m[held])
+        ms = [i for i in self.mean_square
+              if np.any(chk.ms[i] >= factor * (level if getattr(problem.mean_square[i], "objective", False)
+                                               else np.asarray(problem.mean_square[i].upper, float)))]  # fmt: skip
+        return RowSet(tuple(speeds), tuple(masks), tuple(ms))
+
+    def n_rows(self) -> int:
+        return int(sum(m.sum() for m in self.masks))
+
+
+@dataclass(frozen=True)
+class Check:
+    """A design verified by the numpy path: the fine-grid sweeps (``ver``), every mean-square
+    constraint's rows (``ms``, row / limit), the verified ``objective`` [-] (worst objective item,
+    sweeps and mean-square objectives) and the largest relative constraint excess ``violation``."""
+
+    ver: Verification
+    ms: tuple[np.ndarray, ...]
+    objective: float
+    violation: float
+
+
+def check_design(problem: PeakProblem, x: np.ndarray) -> Check:
+    """Verify the scaled design ``x``: :func:`~axleopt.tune.verify.verify` on the fine grids, and
+    the mean-square rows on their grids by the numpy fast path."""
+    ver = verify(problem, x)
+    ms = tuple(con.evaluate(problem.numeric(con.plant, x)) for con in problem.mean_square)
+    objective, violation = ver.objective, ver.max_violation
+    for con, rows in zip(problem.mean_square, ms, strict=True):
+        if getattr(con, "objective", False):
+            objective = max(objective, float(rows.max()))
+        else:
+            violation = max(violation, float(np.max(rows / np.asarray(con.upper, float))) - 1.0)
+    return Check(ver, ms, objective, violation)
+
+
+def distinct_maxima(y: np.ndarray, rel: float = 1e-9) -> np.ndarray:
+    """Indices of the local maxima of a 1-d array and of its two ends; a plateau (equal within
+    ``rel``, e.g. the off-band ratio of a design to its own envelope, 1 up to rounding) counts once,
+    at its first point."""
+    if y.size < 3:
+        return np.arange(y.size)
+    tol = rel * np.abs(y)
+    left = np.r_[True, y[1:] > y[:-1] + tol[1:]]
+    right = np.r_[y[:-1] >= y[1:] - tol[:-1], True]
+    inner = np.flatnonzero(left & right)
+    return np.unique(np.r_[0, inner, y.size - 1])
+
+
+def peak_rows(
+    problem: PeakProblem, chk: Check, level: float, factor: float | dict[str, float]
+) -> RowSet:
+    """The rows whose local maxima reach ``factor`` × their level: per sweep the fine-grid
+    speeds of the local maxima of each output at ≥ factor·level (objective sweeps: ``level``,
+    constraint sweeps: their limit), and the mean-square constraints with a row at ≥ factor × its
+    limit (objectives: × ``level``); ``factor`` may be a dict by "objective" / "constraint"."""
+    fo, fc = (
+        (factor["objective"], factor["constraint"]) if isinstance(factor, dict) else (factor,) * 2
+    )
+    speeds, masks = [], []
+    for sw in problem.sweeps:
+        e = chk.ver.sweeps[sw.name]
+        lev = np.full(len(sw.outputs), level) if sw.is_objective else np.asarray(sw.limit, float)
+        f = fo if sw.is_objective else fc
+        hits = []
+        for o in range(e.amplitude.shape[1]):
+            pk = distinct_maxima(e.amplitude[:, o])
+            hits.append((np.round(e.speeds[pk[e.amplitude[pk, o] >= f * lev[o]]], 9), o))
+        v = np.unique(np.concatenate([h[0] for h in hits]))
+        m = np.zeros((v.size, len(sw.outputs)), bool)
+        for sp, o in hits:
+            m[np.searchsorted(v, sp), o] = True
+        speeds.append(v)
+        masks.append(m)
+    ms = []
+    for i, (con, rows) in enumerate(zip(problem.mean_square, chk.ms, strict=True)):
+        obj = getattr(con, "objective", False)
+        lim = level if obj else np.asarray(con.upper, float)
+        if np.any(rows >= (fo if obj else fc) * lim):
+            ms.append(i)
+    return RowSet(tuple(speeds), tuple(masks), tuple(ms))
 
 
 def refine_grids(
@@ -171,16 +344,17 @@ def refine_grids(
 
 @dataclass
 class _Run:
-    """The state of one start: phase 1 (``first``, ``first_ver``) and, once refined, the final
-    solution on its refined grids."""
+    """The state of one start: its first solve (``first``, ``first_chk``) and its last one."""
 
     index: int
     x0: np.ndarray
     first: NLPSolution
-    first_ver: Verification
+    first_chk: Check
     res: NLPSolution | None = None
-    ver: Verification | None = None
-    sweeps: list[Sweep] | None = None
+    chk: Check | None = None
+    sweeps: list[Sweep] = field(default_factory=list)
+    rows: RowSet | None = None
+    n_rows: int = 0
     wall: float = 0.0
     iterations: int = 0
     refinements: int = 0
@@ -190,91 +364,175 @@ class _Run:
 
 
 class _MultiStart:
-    """Builds the formulations (one per grid, cached) and runs the starts."""
+    """Builds the formulations (one per row set or grid, cached) and runs the starts."""
 
     def __init__(self, problem: PeakProblem, options: SolverOptions, say: Callable[[str], None]):
         self.problem, self.options, self.say = problem, options, say
         self.build_time = 0.0
         self._cache: dict[tuple, PeakFormulation] = {}
+        self._shared = NLPCache()
+        self.carried: RowSet | None = None
 
-    def nlp(self, sweeps: Sequence[Sweep]) -> PeakFormulation:
-        key = tuple(tuple(np.round(s.speeds, 9)) for s in sweeps)
+    def formulation(
+        self, problem: PeakProblem, key: tuple, masks: list[np.ndarray] | None = None
+    ) -> PeakFormulation:
+        """The formulation of ``problem`` (cached by ``key``); the reduced one holds only the
+        rows of ``masks`` (the full formulation holds every row of the working speeds)."""
         if key not in self._cache:
-            cls = ReducedPeakNLP if self.options.formulation == "reduced" else PeakNLP
-            nlp = cls(self.problem.with_sweeps(sweeps), dict(self.options.ipopt_options))
+            ipopt = dict(self.options.ipopt_options)
+            if self.options.formulation == "reduced":
+                nlp: PeakFormulation = ReducedPeakNLP(problem, ipopt, cache=self._shared,
+                                                      masks=masks)  # fmt: skip
+            else:
+                nlp = PeakNLP(problem, ipopt)
             self.build_time += nlp.build_time_s
             self._cache[key] = nlp
         return self._cache[key]
 
-    def verify(self, sweeps: Sequence[Sweep], x: np.ndarray) -> Verification:
-        return verify(self.problem.with_sweeps(sweeps), x)
+    def nlp(self, sweeps: Sequence[Sweep]) -> PeakFormulation:
+        key = ("grid",) + tuple(tuple(np.round(s.speeds, 9)) for s in sweeps)
+        return self.formulation(self.problem.with_sweeps(sweeps), key)
 
+    def row_problem(self, rows: RowSet) -> tuple[PeakProblem, list[np.ndarray]]:
+        """The problem on the working speeds of ``rows`` (sweeps without speeds are left out) and
+        the row masks of its sweeps."""
+        p = self.problem
+        keep = [i for i, v in enumerate(rows.speeds) if v.size]
+        sweeps = [p.sweeps[i].with_speeds(rows.speeds[i]) for i in keep]
+        return (PeakProblem(p.plants, p.design, sweeps, p.extra,
+                            [p.mean_square[i] for i in rows.mean_square], p.base),
+                [rows.masks[i] for i in keep])  # fmt: skip
+
+    def check(self, x: np.ndarray) -> Check:
+        return check_design(self.problem, x)
+
+    def judge(self, run: _Run, tol: float) -> None:
+        """Feasibility and acceptance of a start's last solve."""
+        res, chk = run.res, run.chk
+        extra_ok = all(ec.lower - 1e-6 <= v <= ec.upper + 1e-6
+                       for ec, v in zip(self.problem.extra, res.extra_values, strict=True))  # fmt: skip
+        run.feasible = bool(res.success and chk.violation <= FEASIBILITY_TOLERANCE and extra_ok)
+        run.good = run.feasible and chk.objective <= res.t * (1 + tol)
+
+    # ------------------------------------------------------------------ exchange
+    def exchange(self, si: int, n: int, x0: np.ndarray) -> _Run:
+        """One start by the exchange method (module notes)."""
+        x = self.problem.design.clip(x0)
+        chk = self.check(x)
+        rows = peak_rows(self.problem, chk, chk.objective, NEAR_FRACTION).union(self.carried)
+        run: _Run | None = None
+        warm = None
+        while True:
+            rp, masks = self.row_problem(rows)
+            nlp = self.formulation(rp, ("rows",) + rows.key(), masks)
+            res = nlp.solve(x, warm)
+            chk = self.check(res.x)
+            if run is None:
+                run = _Run(si, x, res, chk)
+            else:
+                run.refinements += 1
+                run.wall += res.wall_time_s
+                run.iterations += res.iterations
+            run.res, run.chk, run.sweeps, run.rows = res, chk, list(rp.sweeps), rows
+            run.n_rows = getattr(nlp, "ng", 0)
+            self.say(f"start {si + 1}/{n}, round {run.refinements + 1}: {rows.n_rows()} rows at {rows.n_speeds()} speeds, "
+                     f"{len(rows.mean_square)} ride constraints; Ipopt {res.status} in "
+                     f"{res.iterations} it, {res.wall_time_s:.2f} s, t = {res.t:.5g}, verified "
+                     f"{chk.objective:.5g}, violation {max(chk.violation, 0):.2g}")  # fmt: skip
+            if not res.success:
+                run.message = f"Ipopt: {res.status}"
+                break
+            if (
+                chk.objective <= res.t * (1 + EXCHANGE_TOLERANCE)
+                and chk.violation <= EXCHANGE_TOLERANCE
+            ):
+                break
+            if run.refinements >= MAX_EXCHANGE_ROUNDS:
+                run.message = (f"exchange limit reached: verified peak {chk.objective:.5g} vs "
+                               f"optimiser {res.t:.5g}, constraint violation {chk.violation:.3g}")  # fmt: skip
+                break
+            over = peak_rows(self.problem, chk, res.t, 1 + EXCHANGE_TOLERANCE)
+            if rows.contains(over):
+                run.message = "exchange found no rows to add"
+                break
+            kept = (
+                rows
+                if DROP_FRACTION is None
+                else rows.keep(self.problem, chk, res.t, DROP_FRACTION)
+            )
+            rows = over.union(kept).union(peak_rows(self.problem, chk, res.t, NEAR_FRACTION))
+            small = chk.objective <= res.t * (1 + WARM_GAP) and chk.violation <= WARM_GAP
+            x, warm = res.x, (res.warm if small else None)
+        # the next start begins with this start's rows near their level
+        near = rows.keep(self.problem, chk, res.t, min(NEAR_FRACTION.values()))
+        self.carried = near.union(self.carried)
+        self.judge(run, EXCHANGE_TOLERANCE)
+        return run
+
+    # ------------------------------------------------------------------ grid refinement
     def first(self, si: int, n: int, x0: np.ndarray) -> _Run:
         """Phase 1 of one start on the base grids."""
         x_start = self.problem.design.clip(x0)
-        res = self.nlp(self.problem.sweeps).solve(x_start)
-        ver = self.verify(self.problem.sweeps, res.x)
+        nlp = self.nlp(self.problem.sweeps)
+        res = nlp.solve(x_start)
+        chk = self.check(res.x)
         self.say(f"start {si + 1}/{n}: Ipopt {res.status} in {res.iterations} it, "
-                 f"{res.wall_time_s:.2f} s, t = {res.t:.5g}, verified {ver.objective:.5g}")  # fmt: skip
-        return _Run(si, x_start, res, ver)
+                 f"{res.wall_time_s:.2f} s, t = {res.t:.5g}, verified {chk.objective:.5g}")  # fmt: skip
+        return _Run(si, x_start, res, chk, n_rows=getattr(nlp, "ng", 0))
 
     def refine(self, run: _Run) -> None:
         """Phase 2 of one start: refine its grids until verified (or give up), then judge it."""
         tol, problem = self.options.peak_tolerance, self.problem
-        sws, res, ver = list(problem.sweeps), run.first, run.first_ver
+        sws, res, chk = list(problem.sweeps), run.first, run.first_chk
         while True:
-            ok_peak = ver.objective <= res.t * (1 + tol)
-            if (ok_peak and ver.max_violation <= FEASIBILITY_TOLERANCE) or not res.success:
+            ok_peak = chk.objective <= res.t * (1 + tol)
+            if (ok_peak and chk.violation <= FEASIBILITY_TOLERANCE) or not res.success:
                 if not res.success:
                     run.message = f"Ipopt (refined grid): {res.status}"
                 break
             if run.refinements >= self.options.max_refinements:
-                run.message = (f"grid refinement limit reached: verified peak {ver.objective:.5g} vs "
-                               f"optimiser {res.t:.5g}, constraint violation {ver.max_violation:.3g}")  # fmt: skip
+                run.message = (f"grid refinement limit reached: verified peak {chk.objective:.5g} vs "
+                               f"optimiser {res.t:.5g}, constraint violation {chk.violation:.3g}")  # fmt: skip
                 break
-            sws, added = refine_grids(sws, ver, res.t, tol)
+            sws, added = refine_grids(sws, chk.ver, res.t, tol)
             run.refinements += 1
             if added == 0:
                 run.message = "refinement found no speeds to add"
                 break
-            res = self.nlp(sws).solve(res.x)
+            nlp = self.nlp(sws)
+            res = nlp.solve(res.x, res.warm)
+            run.n_rows = getattr(nlp, "ng", 0)
             run.wall += res.wall_time_s
             run.iterations += res.iterations
-            ver = self.verify(sws, res.x)
+            chk = self.check(res.x)
             self.say(f"start {run.index + 1}: grid refined (+{added} speeds), Ipopt {res.status} in "
                      f"{res.iterations} it, {res.wall_time_s:.2f} s, t = {res.t:.5g}, "
-                     f"verified {ver.objective:.5g}")  # fmt: skip
-        extra_ok = all(
-            ec.lower - 1e-6 <= v <= ec.upper + 1e-6
-            for ec, v in zip(problem.extra, res.extra_values, strict=True)
-        )
-        if problem.mean_square:
-            upper = np.concatenate([np.asarray(c.upper, float) for c in problem.mean_square])
-            extra_ok = extra_ok and bool(np.all(res.mean_square_values <= upper + 1e-6))
-        run.res, run.ver, run.sweeps = res, ver, sws
-        run.feasible = bool(res.success and ver.max_violation <= FEASIBILITY_TOLERANCE and extra_ok)
-        run.good = run.feasible and ver.objective <= res.t * (1 + tol)
+                     f"verified {chk.objective:.5g}")  # fmt: skip
+        run.res, run.chk, run.sweeps = res, chk, sws
+        self.judge(run, tol)
 
     @staticmethod
     def record(run: _Run) -> StartResult:
         """The :class:`StartResult` of a start, refined or not."""
         if run.res is None:  # not refined: phase 1 only
-            res, ver = run.first, run.first_ver
-            feasible = bool(res.success and ver.max_violation <= FEASIBILITY_TOLERANCE)
+            res, chk = run.first, run.first_chk
+            feasible = bool(res.success and chk.violation <= FEASIBILITY_TOLERANCE)
             message = (f"Ipopt: {res.status}" if not res.success else
                        "not refined: its verified objective is no better than the best design's")  # fmt: skip
-            good = False
+            good, iterations, wall = False, run.first.iterations, run.first.wall_time_s
         else:
-            res, ver, feasible, good, message = (
+            res, chk, feasible, good, message = (
                 run.res,
-                run.ver,
+                run.chk,
                 run.feasible,
                 run.good,
                 run.message,
             )
-        return StartResult(run.x0, res.x, good, res.status, run.first.iterations + run.iterations,
-                           run.first.wall_time_s + run.wall, res.t, ver.objective, run.refinements,
-                           feasible, ver.max_violation, message)  # fmt: skip
+            iterations = run.first.iterations + run.iterations
+            wall = run.first.wall_time_s + run.wall
+        return StartResult(run.x0, res.x, good, res.status, iterations, wall, res.t,
+                           chk.objective, run.refinements, feasible, chk.violation, message,
+                           run.n_rows)  # fmt: skip
 
 
 def solve_peak_problem(
@@ -283,7 +541,8 @@ def solve_peak_problem(
     options: SolverOptions | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> PeakResult:
-    """Solve the epigraph problem from several starts with verification and grid refinement.
+    """Solve the epigraph problem from several starts with verification (exchange method or grid
+    refinement, ``options.rows``).
 
     Parameters
     ----------
@@ -291,7 +550,7 @@ def solve_peak_problem(
     starts : sequence of ndarray, optional
         Scaled start designs (default: the nominal design x = 1).
     options : SolverOptions, optional
-        Formulation, tolerances and Ipopt options (``starts`` is not used here).
+        Formulation, row strategy, tolerances and Ipopt options (``starts`` is not used here).
     progress : callable, optional
         Receives one line per solve.
 
@@ -299,21 +558,29 @@ def solve_peak_problem(
     -------
     PeakResult
         ``success`` is True only if at least one start converged (Ipopt success) to a design whose
-        verified constraints hold and whose verified peak is within ``peak_tolerance`` of the
+        verified constraints hold and whose verified peak is within the tolerance of the
         optimiser's.
     """
     options = options or SolverOptions()
     t_all = time.perf_counter()
     ms = _MultiStart(problem, options, progress or (lambda s: None))
     x0s = list(starts) if starts is not None else [np.ones(len(problem.design.names))]
-    runs = [ms.first(si, len(x0s), x0) for si, x0 in enumerate(x0s)]
     best: _Run | None = None
-    for run in sorted((r for r in runs if r.first.success), key=lambda r: r.first_ver.objective):
-        if best is not None and run.first_ver.objective >= best.ver.objective:
-            break
-        ms.refine(run)
-        if run.good and (best is None or run.ver.objective < best.ver.objective):
-            best = run
+    if options.rows == "exchange":
+        runs = [ms.exchange(si, len(x0s), x0) for si, x0 in enumerate(x0s)]
+        for run in runs:
+            if run.good and (best is None or run.chk.objective < best.chk.objective):
+                best = run
+    else:
+        runs = [ms.first(si, len(x0s), x0) for si, x0 in enumerate(x0s)]
+        for run in sorted(
+            (r for r in runs if r.first.success), key=lambda r: r.first_chk.objective
+        ):
+            if best is not None and run.first_chk.objective >= best.chk.objective:
+                break
+            ms.refine(run)
+            if run.good and (best is None or run.chk.objective < best.chk.objective):
+                best = run
     records = [ms.record(r) for r in runs]
     timings = {"build_s": ms.build_time, "solve_s": sum(r.wall_time_s for r in records),
                "total_s": time.perf_counter() - t_all}  # fmt: skip
@@ -328,24 +595,22 @@ def solve_peak_problem(
     k, c = problem.totals(0, sr.x)
     extra = {ec.name: float(v) for ec, v in zip(problem.extra, best.res.extra_values, strict=True)}
     active_c = [a for ec in problem.extra for a in ec.active(extra[ec.name])]
-    ride_values = _ride_values(problem, best.res, active_c)
-    active_c += _active_sweeps(best.sweeps, best.ver)
+    ride_values = _ride_values(problem, best.chk, active_c)
+    active_c += _active_sweeps(problem.sweeps, best.chk.ver)
     return PeakResult(True, sr.x, k, c, sr.objective, sr.verified_objective, sr.status,
-                      sr.iterations, best.sweeps, records, best.ver, extra, ride_values,
+                      sr.iterations, best.sweeps, records, best.chk.ver, extra, ride_values,
                       problem.design.active_bounds(sr.x), active_c, timings)  # fmt: skip
 
 
-def _ride_values(problem: PeakProblem, res: NLPSolution, active: list[str]) -> dict[str, RideValue]:
+def _ride_values(problem: PeakProblem, chk: Check, active: list[str]) -> dict[str, RideValue]:
     """The random-track ride rows at the solution (appends the near-binding ones to ``active``)."""
     out: dict[str, RideValue] = {}
-    off = 0
-    for con in problem.mean_square:
-        rows = res.mean_square_values[off : off + con.n_rows]
-        off += con.n_rows
+    for con, rows in zip(problem.mean_square, chk.ms, strict=True):
+        ratio = rows / np.asarray(con.upper, float)
         idx = con.index_values(rows)
-        for rn, rv, iv, lim in zip(con.row_names, rows, idx, con.limit_index, strict=True):
+        for rn, rv, iv, lim in zip(con.row_names, ratio, idx, con.limit_index, strict=True):
             out[f"{con.name}:{rn}"] = RideValue(float(rv), float(iv), float(lim))
-            if rv >= ACTIVE_FRACTION:
+            if rv >= ACTIVE_FRACTION and not getattr(con, "objective", False):
                 active.append(f"{con.name}:{rn} at {rv * 100:.1f} % of its limit (mean square)")
     return out
 

@@ -47,7 +47,14 @@ from ..dynamics import (
     outputs_real,
 )
 from ..errors import InputError
-from .formulation import NLPSolution, SumRows, excited_structure, ipopt_options, ipopt_solution
+from .formulation import (
+    NLPSolution,
+    SumRows,
+    WarmStart,
+    excited_structure,
+    ipopt_options,
+    ipopt_solution,
+)
 from .spec import PeakProblem
 
 
@@ -336,8 +343,9 @@ class PeakNLP:
         w0[nv] = tmax * 1.0001
         return w0
 
-    def solve(self, x0: np.ndarray) -> NLPSolution:
-        """Run Ipopt from the scaled design x0 (clipped into the bounds)."""
+    def solve(self, x0: np.ndarray, warm: WarmStart | None = None) -> NLPSolution:
+        """Run Ipopt from the scaled design x0 (clipped into the bounds); ``warm`` is not used
+        (the amplitudes of the start are recomputed, :meth:`initial_guess`)."""
         nv = len(self.design.names)
         lbw = np.full(self.n_w, -np.inf)
         ubw = np.full(self.n_w, np.inf)

@@ -24,8 +24,20 @@ Output/harmonic pairs that are zero for every design are dropped
 (:func:`~axleopt.tune.formulation.excited_structure`), so m > 0. Ipopt sees n_x + 1 variables and
 a dense constraint Jacobian.
 
+All sweep points of one plant that reach the same dofs (the coach's vertical and lateral
+subsystems), over every sweep and harmonic, are one batch
+(:class:`~axleopt.tune.sweep_rows.SweepGroup`): one batched inverse per group and evaluation, the
+design derivatives as large matrix products, the row sums Σ_h |y_h| as one sparse product. The NLP
+may hold only some rows of a sweep (``masks``, the exchange method of
+:mod:`axleopt.tune.multistart`).
+
 The random-track ride rows (:class:`~axleopt.tune.ride.MeanSquareConstraint`) are weighted sums of
-|y|² over fixed ω grids; their derivatives use the same sensitivities (:meth:`_ms_eval`).
+|y|² over fixed ω grids; their derivatives use the same sensitivities (:meth:`_ms_eval`). A
+mean-square constraint marked ``objective`` gives rows ms − t ≤ 0 instead (the ride as objective).
+
+Every row has a key (:attr:`ReducedPeakNLP.row_keys`: sweep name, speed, output; extra name; ride
+constraint and row), by which a later NLP on other rows takes the multipliers of an earlier one
+(Ipopt's warm start, :class:`~axleopt.tune.formulation.WarmStart`).
 
 References
 ----------
@@ -36,16 +48,25 @@ References
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Hashable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from ..dynamics import dynamic_stiffness, harmonic_load, output_gain
-from .formulation import NLPSolution, SumRows, excited_structure, ipopt_options, ipopt_solution
+from ..dynamics import harmonic_load, output_gain
+from .formulation import (
+    WARM_START_OPTIONS,
+    NLPSolution,
+    SumRows,
+    WarmStart,
+    excited_structure,
+    ipopt_options,
+    ipopt_solution,
+)
 from .spec import PeakProblem
+from .sweep_rows import Resolvent, SweepGroup
 
 
 class NumpyCallback(ca.Callback):
@@ -99,10 +120,43 @@ class NumpyCallback(ca.Callback):
         return cb
 
 
+class NLPCache:
+    """Design-independent pieces that several reduced NLPs of one problem share (the multi-start
+    and exchange driver builds one NLP per row set): the plants' coefficient matrices, the excited
+    structure of each harmonic and the mean-square coefficients. Valid only for problems with the
+    same plants, design and base totals (the driver's :meth:`PeakProblem.with_sweeps` variants)."""
+
+    def __init__(self) -> None:
+        self._d: dict[Hashable, Any] = {}
+
+    def get(self, key: Hashable, make: Callable[[], Any]) -> Any:
+        if key not in self._d:
+            self._d[key] = make()
+        return self._d[key]
+
+
+def _plant_coefficients(problem: PeakProblem, pi: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """(m0, mj): the plant's matrices at x = 0 and their exact Jacobians (nv, rows, cols), in the
+    order of :data:`~axleopt.tune.sweep_rows.MATRIX_NAMES` (all are affine in the scaled design x)."""
+    plant = problem.plants[pi]
+    nv = len(problem.design.names)
+    xs = ca.SX.sym("x", nv)
+    k, c = problem.totals(pi, xs)
+    mats = list(plant.matrices(k, c)) + list(plant.outputs(k, c))
+    f0 = ca.Function("m0", [xs], mats)
+    fj = ca.Function("mj", [xs], [ca.densify(ca.jacobian(ca.vec(m), xs)) for m in mats])
+    z = np.zeros(nv)
+    m0 = [np.array(v) for v in f0(z)]
+    mj = [np.array(v).reshape(m0[i].shape[1], m0[i].shape[0], nv).transpose(2, 1, 0)
+          for i, v in enumerate(fj(z))]  # (nv, rows, cols) # fmt: skip
+    return m0, mj
+
+
 @dataclass
 class _Block:
-    """The points of one (sweep or mean-square group, harmonic or channel): reachable dofs, output
-    rows, scales, ω (N,) [rad/s], inputs U (N, n_in) and the design-independent coefficients."""
+    """The points of one mean-square group (channel): reachable dofs, output rows, ω (N,)
+    [rad/s], inputs U (N, n_in), weights W (n_rows, n_out, N), the rows' offset and count, and the
+    design-independent coefficients."""
 
     plant: int
     dofs: np.ndarray
@@ -110,11 +164,11 @@ class _Block:
     rows: list[int]
     omega: np.ndarray
     U: np.ndarray
-    sweep: int = -1
-    scale: np.ndarray | None = None
-    W: np.ndarray | None = None  # mean-square weights (n_rows, n_out, N)
+    W: np.ndarray
     r_off: int = 0
     n_rows: int = 0
+    objective: bool = False
+    key: Hashable = None
     coef: Any = field(default=None, repr=False)
 
 
@@ -133,57 +187,43 @@ class ReducedPeakNLP:
     """The epigraph NLP of a :class:`~axleopt.tune.spec.PeakProblem` in the reduced space (x, t).
 
     :meth:`evaluate` and :meth:`hessian` are the functions Ipopt calls (exposed for tests and
-    other solvers); :meth:`solve` runs Ipopt.
+    other solvers); :meth:`solve` runs Ipopt. ``cache`` (:class:`NLPCache`) shares the
+    design-independent pieces between NLPs of the same problem on other rows; ``masks`` (one per
+    sweep, (n_speeds, n_outputs) bool or None for all) selects the sweep rows the NLP holds.
     """
 
-    def __init__(self, problem: PeakProblem, ipopt: Mapping[str, Any] | None = None) -> None:
+    def __init__(self, problem: PeakProblem, ipopt: Mapping[str, Any] | None = None,
+                 cache: NLPCache | None = None,
+                 masks: Sequence[np.ndarray | None] | None = None) -> None:  # fmt: skip
         t0 = time.perf_counter()
         self.problem = problem
         self.design, self.sweeps = problem.design, list(problem.sweeps)
         self.extra, self.ms = list(problem.extra), list(problem.mean_square)
+        self._cache_shared = cache or NLPCache()
         nv = self.nv = len(self.design.names)
-        xs = ca.SX.sym("x", nv)
-        self._coef: dict[int, tuple] = {}
-        for pi, plant in enumerate(problem.plants):
-            k, c = problem.totals(pi, xs)
-            mats = list(plant.matrices(k, c)) + list(
-                plant.outputs(k, c)
-            )  # M C K Ku Cu P Pu V Vu Acc
-            f0 = ca.Function("m0", [xs], mats)
-            fj = ca.Function("mj", [xs], [ca.densify(ca.jacobian(ca.vec(m), xs)) for m in mats])
-            z = np.zeros(nv)
-            m0 = [np.array(v) for v in f0(z)]
-            mj = [np.array(v).reshape(m0[i].shape[1], m0[i].shape[0], nv).transpose(2, 1, 0)
-                  for i, v in enumerate(fj(z))]  # (nv, rows, cols) # fmt: skip
-            self._coef[pi] = (m0, mj)
-        self._blocks: list[_Block] = []
-        for si, sw in enumerate(self.sweeps):
-            plant = problem.plants[sw.plant]
-            om, U = sw.excitation(sw.speeds)
-            oidx = [plant.output_names.index(o) for o in sw.outputs]
-            for h in range(om.shape[1]):
-                dofs, outs = excited_structure(plant, U[0, h], sw.outputs)
-                if not outs.any():
-                    continue
-                oi = np.flatnonzero(outs)
-                self._blocks.append(_Block(sw.plant, np.flatnonzero(dofs), oi, [oidx[j] for j in oi],
-                                           om[:, h], U[:, h], sweep=si, scale=sw.scale[oi]))  # fmt: skip
+        self._coef = {pi: self._cache_shared.get(("coef", pi), lambda pi=pi: _plant_coefficients(problem, pi))
+                      for pi in range(len(problem.plants))}  # fmt: skip
+        #: Sweeps without a mask: their rows, dense and speed-major (n_speeds × n_outputs).
         self.sum_rows: list[SumRows] = []
-        off = 0
-        for si, sw in enumerate(self.sweeps):
-            if any(b.sweep == si for b in self._blocks):
-                self.sum_rows.append(SumRows(si, len(sw.outputs), sw.speeds.size, off))
-                off += len(sw.outputs) * sw.speeds.size
-        self.n_sum = off
-        lbg, ubg = [], []
-        for si, nout, N, _ in self.sum_rows:
+        #: Sweep index -> (n_speeds, n_outputs) row of each sweep item (−1: not held).
+        self.row_index: dict[int, np.ndarray] = {}
+        self._groups = self._sweep_groups(masks)
+        keys: list[Hashable] = [None] * self.n_sum
+        ub = np.zeros(self.n_sum)
+        obj = np.zeros(self.n_sum, bool)
+        for si, idx in self.row_index.items():
             sw = self.sweeps[si]
-            lbg.append(np.full(nout * N, -np.inf))
-            ubg.append(
-                np.zeros(nout * N) if sw.is_objective else np.tile(np.asarray(sw.limit, float), N)
-            )
+            n, o = np.nonzero(idx >= 0)
+            r = idx[n, o]
+            ub[r] = 0.0 if sw.is_objective else np.asarray(sw.limit, float)[o]
+            obj[r] = sw.is_objective
+            for ri, vi, oi in zip(r.tolist(), sw.speeds[n].tolist(), o.tolist(), strict=True):
+                keys[ri] = (sw.name, round(vi, 9), sw.outputs[oi])
+        lbg, ubg = [np.full(self.n_sum, -np.inf)], [ub]
+        self._obj_rows = np.flatnonzero(obj)
         ne = len(self.extra)
         if ne:
+            xs = ca.SX.sym("x", nv)
             kx, cx = problem.totals(0, xs)
             ge = ca.vertcat(*[ec.function(kx, cx) for ec in self.extra])
             le = ca.SX.sym("le", ne)
@@ -191,6 +231,7 @@ class ReducedPeakNLP:
                                    ca.densify(ca.hessian(ca.dot(le, ge), xs)[0])])  # fmt: skip
             lbg.append(np.array([ec.lower for ec in self.extra], float))
             ubg.append(np.array([ec.upper for ec in self.extra], float))
+            keys += [("extra", ec.name) for ec in self.extra]
         # mean-square (random-track ride) rows after the extras, one block per channel group
         self.n_ms_off = self.n_sum + ne
         self._ms_blocks: list[_Block] = []
@@ -198,74 +239,112 @@ class ReducedPeakNLP:
         for con in self.ms:
             plant = problem.plants[con.plant]
             oidx = [plant.output_names.index(o) for o in con.outputs]
-            for grp in con.groups:
-                dofs, outs = excited_structure(plant, grp.U[0], con.outputs)
+            objective = bool(getattr(con, "objective", False))
+            for gi, grp in enumerate(con.groups):
+                dofs, outs = self._structure(con.plant, grp.U[0], con.outputs)
                 if not outs.any():
                     continue
                 oi = np.flatnonzero(outs)
                 self._ms_blocks.append(_Block(
                     con.plant, np.flatnonzero(dofs), oi, [oidx[j] for j in oi], grp.omega, grp.U,
                     W=np.ascontiguousarray(grp.W[:, oi, :]), r_off=r_off, n_rows=con.n_rows,
+                    objective=objective, key=("ms", con.name, gi),
                 ))  # fmt: skip
             lbg.append(np.full(con.n_rows, -np.inf))
-            ubg.append(np.asarray(con.upper, float))
+            ubg.append(np.zeros(con.n_rows) if objective else np.asarray(con.upper, float))
+            keys += [(con.name, rn) for rn in con.row_names]
             r_off += con.n_rows
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
         self.ng = self.lbg.size
+        self.row_keys: list[Hashable] = keys
         self._cache: dict[tuple[bytes, bool], Evaluation] = {}
-        self._build_solver(ipopt)
+        self._ipopt = dict(ipopt or {})
+        self._solvers: dict[bool, ca.Function] = {}
+        self.solver = self._solver(False)
         self.build_time_s = time.perf_counter() - t0
 
-    def _build_solver(self, ipopt: Mapping[str, Any] | None) -> None:
+    # ------------------------------------------------------------------ structure
+    def _structure(
+        self, pi: int, U: np.ndarray, outputs: Sequence[str]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(dof mask, output mask) of one harmonic (:func:`excited_structure`, cached)."""
+        key = ("struct", pi, (np.abs(U) > 0).tobytes(), tuple(outputs))
+        return self._cache_shared.get(
+            key, lambda: excited_structure(self.problem.plants[pi], U, outputs)
+        )
+
+    def _sweep_groups(self, masks: Sequence[np.ndarray | None] | None) -> list[SweepGroup]:
+        """The sweep points batched by (plant, reached dofs); also the row layout
+        (:attr:`row_index`, :attr:`sum_rows` for sweeps without a mask)."""
+        problem = self.problem
+        parts: dict[Hashable, tuple[int, np.ndarray, list]] = {}
+        off = 0
+        for si, sw in enumerate(self.sweeps):
+            if sw.speeds.size == 0:
+                continue
+            plant = problem.plants[sw.plant]
+            nout, N = len(sw.outputs), sw.speeds.size
+            mask = None if masks is None else masks[si]
+            idx = np.full((N, nout), -1)
+            held = np.ones((N, nout), bool) if mask is None else np.asarray(mask, bool)
+            om, U = sw.excitation(sw.speeds)
+            excited = np.zeros(nout, bool)
+            for h in range(om.shape[1]):
+                excited |= self._structure(sw.plant, U[0, h], sw.outputs)[1]
+            held = held & excited[None, :] if mask is not None else held
+            idx[held] = off + np.arange(int(held.sum()))
+            if mask is None:
+                self.sum_rows.append(SumRows(si, nout, N, off))
+            self.row_index[si] = idx
+            off += int(held.sum())
+            oidx = [plant.output_names.index(o) for o in sw.outputs]
+            for h in range(om.shape[1]):
+                dofs, outs = self._structure(sw.plant, U[0, h], sw.outputs)
+                q = np.flatnonzero(outs)
+                keep = (idx[:, q] >= 0).any(axis=1) if q.size else np.zeros(N, bool)
+                if not keep.any():
+                    continue
+                key = (sw.plant, dofs.tobytes())
+                parts.setdefault(key, (sw.plant, np.flatnonzero(dofs), []))[2].append(
+                    (om[keep, h], U[keep, h], [oidx[j] for j in q], idx[keep][:, q],
+                     np.asarray(sw.scale, float)[q])
+                )  # fmt: skip
+        self.n_sum = off
+        return [SweepGroup.build(pi, d, self._coef[pi], pts, off) for pi, d, pts in parts.values()]
+
+    # ------------------------------------------------------------------ solver
+    def _solver(self, warm: bool) -> ca.Function:
+        """The Ipopt solver (cold, or with :data:`WARM_START_OPTIONS`), built on first use."""
+        if warm in self._solvers:
+            return self._solvers[warm]
         n = self.nv + 1
-        self._cb_g = NumpyCallback("red_g", lambda x, p: [self.evaluate(x, False).g], [n, 0],
-                                   [ca.Sparsity.dense(self.ng, 1)], ["x", "p"], ["g"],
-                                   jacobian_fn=lambda x: self.evaluate(x).J)  # fmt: skip
-        self._cb_j = NumpyCallback(
-            "red_jac_g", lambda x, p: [self.evaluate(x).g, self.evaluate(x).J], [n, 0],
-            [ca.Sparsity.dense(self.ng, 1), ca.Sparsity.dense(self.ng, n)], ["x", "p"], ["g", "jac_g_x"],
-        )  # fmt: skip
-        up = ca.Sparsity.upper(n)
-        iu = np.array([(i, j) for j in range(n) for i in range(j + 1)])
-        self._cb_h = NumpyCallback(
-            "red_hess", lambda x, p, lf, lg: [ca.DM(up, self.hessian(x, lg)[iu[:, 0], iu[:, 1]])],
-            [n, 0, 1, self.ng], [up], ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"],
-        )  # fmt: skip
+        if not hasattr(self, "_cb_g"):
+            self._cb_g = NumpyCallback("red_g", lambda x, p: [self.evaluate(x, False).g], [n, 0],
+                                       [ca.Sparsity.dense(self.ng, 1)], ["x", "p"], ["g"],
+                                       jacobian_fn=lambda x: self.evaluate(x).J)  # fmt: skip
+            self._cb_j = NumpyCallback(
+                "red_jac_g", lambda x, p: [self.evaluate(x).g, self.evaluate(x).J], [n, 0],
+                [ca.Sparsity.dense(self.ng, 1), ca.Sparsity.dense(self.ng, n)], ["x", "p"],
+                ["g", "jac_g_x"],
+            )  # fmt: skip
+            up = ca.Sparsity.upper(n)
+            iu = np.array([(i, j) for j in range(n) for i in range(j + 1)])
+            self._cb_h = NumpyCallback(
+                "red_hess", lambda x, p, lf, lg: [ca.DM(up, self.hessian(x, lg)[iu[:, 0], iu[:, 1]])],
+                [n, 0, 1, self.ng], [up], ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"],
+            )  # fmt: skip
         X = ca.MX.sym("x", n)
-        opts = ipopt_options(ipopt)
+        opts = ipopt_options({**(WARM_START_OPTIONS if warm else {}), **self._ipopt})
         opts.update({"jac_g": self._cb_j, "hess_lag": self._cb_h})
-        self.solver = ca.nlpsol(
+        self._solvers[warm] = ca.nlpsol(
             "reduced_peak_nlp",
             "ipopt",
             {"x": X, "f": X[self.nv], "g": self._cb_g(X, ca.DM())},
             opts,
         )
+        return self._solvers[warm]
 
     # ------------------------------------------------------------------ evaluation
-    def _sens(self, blk: _Block) -> tuple[np.ndarray, ...]:
-        """Design-independent derivative coefficients of one block (computed once): Z_i, r_i,
-        G_i, g_i for every point (Z, r, G, g are affine in x)."""
-        if blk.coef is None:
-            _, mj = self._coef[blk.plant]
-            w, U, rows, sc = blk.omega, blk.U, blk.rows, blk.scale[:, None]
-            jw = 1j * w[:, None, None]
-            d = blk.dofs
-            Zi = (
-                mj[2][:, d][:, :, d][None] + jw[:, None] * mj[1][:, d][:, :, d][None]
-            )  # (N, nv, n, n)
-            ri = U @ np.transpose(mj[3][:, d], (0, 2, 1))  # (nv, N, n)
-            ri = ri + 1j * w[None, :, None] * (U @ np.transpose(mj[4][:, d], (0, 2, 1)))
-            ri = np.transpose(ri, (1, 2, 0))
-            Gi = (mj[5][:, rows][:, :, d][None] + jw[:, None] * mj[7][:, rows][:, :, d][None]
-                  - (w**2)[:, None, None, None] * mj[9][:, rows][:, :, d][None]) / sc[None, None]  # fmt: skip
-            gi = U @ np.transpose(mj[6][:, rows], (0, 2, 1))  # (nv, N, no)
-            gi = np.transpose(
-                gi + 1j * w[None, :, None] * (U @ np.transpose(mj[8][:, rows], (0, 2, 1))),
-                (1, 2, 0),
-            )
-            blk.coef = (Zi, ri, Gi, gi / sc[None])
-        return blk.coef
-
     def _matrices(self, pi: int, x: np.ndarray) -> list[np.ndarray]:
         m0, mj = self._coef[pi]
         return [m0[i] + np.tensordot(x, mj[i], axes=1) for i in range(len(m0))]
@@ -281,44 +360,13 @@ class ReducedPeakNLP:
         x, t = xt[:nv], xt[nv]
         g = np.zeros(self.ng)
         J = np.zeros((self.ng, nv + 1)) if derivatives else None
-        mats = {pi: self._matrices(pi, x) for pi in self._coef}
-        sums = {r.sweep: (np.zeros((r.n_speeds, r.n_out)), np.zeros((r.n_speeds, r.n_out, nv)))
-                for r in self.sum_rows}  # fmt: skip
         store = []
-        for blk in self._blocks:
-            M, C, K, Ku, Cu, P, Pu, V, Vu, Acc = mats[blk.plant]
-            w, U, rows, sc = blk.omega, blk.U, blk.rows, blk.scale[:, None]
-            d = blk.dofs
-            Z = dynamic_stiffness(M[np.ix_(d, d)], C[np.ix_(d, d)], K[np.ix_(d, d)], w)
-            r = harmonic_load(Ku[d], Cu[d], w, U)  # (N, n) reachable dofs
-            G = output_gain(P[rows][:, d], V[rows][:, d], Acc[rows][:, d], w) / sc[None]
-            gg = harmonic_load(Pu[rows], Vu[rows], w, U) / sc.T
-            S, dS = sums[blk.sweep]
-            a = np.linalg.solve(Z, r[..., None])[..., 0]
-            y = (G @ a[..., None])[..., 0] + gg  # (N, no)
-            if not derivatives:
-                S[:, blk.outs] += np.abs(y)
-                continue
-            Zi, ri, Gi, gi = self._sens(blk)
-            Zia = np.transpose((Zi @ a[:, None, :, None])[..., 0], (0, 2, 1))  # (N, n, nv): Z_i a
-            ai = np.linalg.solve(Z, ri - Zia)  # (N, n, nv)
-            Gia = np.transpose((Gi @ a[:, None, :, None])[..., 0], (0, 2, 1))  # (N, no, nv)
-            yi = Gia + G @ ai + gi  # (N, no, nv)
-            m = np.abs(y)
-            m_safe = np.maximum(m, 1e-300)
-            mi = np.real(np.conj(y)[..., None] * yi) / m_safe[..., None]
-            S[:, blk.outs] += m
-            dS[:, blk.outs] += mi
-            store.append({"Z": Z, "Zi": Zi, "G": G, "Gi": Gi, "ai": ai, "y": y, "yi": yi,
-                          "m": m_safe, "mi": mi})  # fmt: skip
-        for si, nout, N, off in self.sum_rows:
-            S, dS = sums[si]
-            rr = off + np.arange(N * nout)
-            g[rr] = (S - t).ravel() if self.sweeps[si].is_objective else S.ravel()
+        for grp in self._groups:
+            S, dS, st = grp.evaluate(x, derivatives)
+            g[: self.n_sum] += S
             if derivatives:
-                if self.sweeps[si].is_objective:
-                    J[rr, nv] = -1.0
-                J[rr, :nv] = dS.reshape(N * nout, nv)
+                J[: self.n_sum, :nv] += dS
+                store.append(st)
         if self.extra:
             ne = len(self.extra)
             ge, Je, _ = self._fe(x, np.zeros(ne))
@@ -327,6 +375,8 @@ class ReducedPeakNLP:
                 J[self.n_sum : self.n_sum + ne, :nv] = np.array(Je)
         ms_store = []
         zcache: dict = {}
+        mats = {blk.plant: None for blk in self._ms_blocks}
+        mats = {pi: self._matrices(pi, x) for pi in mats}
         for blk in self._ms_blocks:
             val, jac, st = self._ms_eval(blk, mats[blk.plant], derivatives, zcache)
             rr = slice(blk.r_off, blk.r_off + blk.n_rows)
@@ -334,36 +384,31 @@ class ReducedPeakNLP:
             if derivatives:
                 J[rr, :nv] += jac
             ms_store.append(st)
+        obj = self._objective_rows
+        g[obj] -= t
+        if derivatives:
+            J[obj, nv] = -1.0
         out = Evaluation(g, J, store, ms_store)
         self._cache = {k: v for k, v in self._cache.items() if k[1] != derivatives}
         self._cache[key] = out
         return out
+
+    @property
+    def _objective_rows(self) -> np.ndarray:
+        """Rows that hold (item − t): objective sweeps and mean-square objectives."""
+        if not hasattr(self, "_obj_all"):
+            ms = [np.arange(b.r_off, b.r_off + b.n_rows) for b in self._ms_blocks if b.objective]
+            self._obj_all = np.unique(np.concatenate([self._obj_rows, *ms])).astype(int)
+        return self._obj_all
 
     def hessian(self, xt: np.ndarray, lam: np.ndarray) -> np.ndarray:
         """Σ_r λ_r ∂²g_r at (x, t) = ``xt``, shape (n_x + 1, n_x + 1) (the objective t is linear)."""
         nv = self.nv
         ev = self.evaluate(xt)
         H = np.zeros((nv + 1, nv + 1))
-        rowoff = {r.sweep: (r.n_out, r.offset) for r in self.sum_rows}
-        for blk, st in zip(self._blocks, ev.store, strict=True):
-            nout, off = rowoff[blk.sweep]
-            N = blk.omega.size
-            L = lam[off : off + N * nout].reshape(N, nout)[:, blk.outs]  # (N, no)
-            m, y, yi, mi, ai = st["m"], st["y"], st["yi"], st["mi"], st["ai"]
-            c = (L / m)[..., None]
-            Hn = (np.transpose(np.conj(yi) * c, (0, 2, 1)) @ yi).real
-            Hn -= np.transpose(mi * c, (0, 2, 1)) @ mi
-            wb = np.conj(L * y / m)  # conj(w)
-            # Re[ conj(w)^T (G_i a_j + G_j a_i) ]
-            Gw = (wb[:, None, None, :] @ st["Gi"])[:, :, 0, :]  # (N, nv, n): conj(w)^T G_i
-            T1 = Gw @ ai
-            # ν: Z^T ν = G^T conj(w); then −Re[ν^T (Z_i a_j + Z_j a_i)]
-            GTw = np.transpose(st["G"], (0, 2, 1)) @ wb[..., None]  # (N, n, 1)
-            nu = np.linalg.solve(np.transpose(st["Z"], (0, 2, 1)), GTw)[..., 0]
-            Zn = (nu[:, None, None, :] @ st["Zi"])[:, :, 0, :]  # (N, nv, n): ν^T Z_i
-            T2 = Zn @ ai
-            Hn += (T1 + np.transpose(T1, (0, 2, 1))).real - (T2 + np.transpose(T2, (0, 2, 1))).real
-            H[:nv, :nv] += Hn.sum(axis=0)
+        lam_sum = lam[: self.n_sum]
+        for grp, st in zip(self._groups, ev.store, strict=True):
+            H[:nv, :nv] += grp.hessian(st, lam_sum)
         if self.extra:
             ne = len(self.extra)
             _, _, He = self._fe(xt[:nv], lam[self.n_sum : self.n_sum + ne])
@@ -379,47 +424,53 @@ class ReducedPeakNLP:
         outputs, as real (q, n_x·p) matrices for one BLAS product per point set, and the input terms
         r_i = (∂K_u/∂x_i + iω ∂C_u/∂x_i) U and g_i (affine in x, so constant)."""
         if blk.coef is None:
-            _, mj = self._coef[blk.plant]
-            d, rows = blk.dofs, blk.rows
-            w, U = blk.omega, blk.U
-            jw3 = 1j * w[:, None, None]
-
-            def flat(A: np.ndarray) -> np.ndarray:  # (nv, p, q) -> (q, nv·p)
-                return np.ascontiguousarray(A.transpose(2, 0, 1).reshape(A.shape[2], -1))
-
-            def td(A: np.ndarray, b: np.ndarray) -> np.ndarray:  # -> (J, p, nv)
-                return (b @ flat(A)).reshape(b.shape[0], A.shape[0], A.shape[1]).transpose(0, 2, 1)
-
-            Kj, Cj = mj[2][:, d][:, :, d], mj[1][:, d][:, :, d]
-            Pj, Vj, Aj = (mj[i][:, rows][:, :, d] for i in (5, 7, 9))
-            ri = td(mj[3][:, d], U) + jw3 * td(mj[4][:, d], U)
-            gi = td(mj[6][:, rows], U) + jw3 * td(mj[8][:, rows], U)
-            blk.coef = {
-                "shape_n": Kj.shape[:2], "shape_o": Pj.shape[:2],
-                "K": flat(Kj), "C": flat(Cj), "P": flat(Pj), "V": flat(Vj), "A": flat(Aj),
-                # transposed forms for ν^T Z_i and w̄^T G_i: (p, nv·q)
-                "KT": flat(Kj.transpose(0, 2, 1)), "CT": flat(Cj.transpose(0, 2, 1)),
-                "PT": flat(Pj.transpose(0, 2, 1)), "VT": flat(Vj.transpose(0, 2, 1)),
-                "AT": flat(Aj.transpose(0, 2, 1)), "ri": ri, "gi": gi,
-            }  # fmt: skip
+            blk.coef = self._cache_shared.get(
+                blk.key + (blk.dofs.tobytes(),), lambda: self._ms_make(blk)
+            )
         return blk.coef
+
+    def _ms_make(self, blk: _Block) -> dict[str, Any]:
+        """The coefficients of :meth:`_ms_coef`."""
+        _, mj = self._coef[blk.plant]
+        d, rows = blk.dofs, blk.rows
+        w, U = blk.omega, blk.U
+        jw3 = 1j * w[:, None, None]
+
+        def flat(A: np.ndarray) -> np.ndarray:  # (nv, p, q) -> (q, nv·p)
+            return np.ascontiguousarray(A.transpose(2, 0, 1).reshape(A.shape[2], -1))
+
+        def td(A: np.ndarray, b: np.ndarray) -> np.ndarray:  # -> (J, p, nv)
+            return (b @ flat(A)).reshape(b.shape[0], A.shape[0], A.shape[1]).transpose(0, 2, 1)
+
+        Kj, Cj = mj[2][:, d][:, :, d], mj[1][:, d][:, :, d]
+        Pj, Vj, Aj = (mj[i][:, rows][:, :, d] for i in (5, 7, 9))
+        ri = td(mj[3][:, d], U) + jw3 * td(mj[4][:, d], U)
+        gi = td(mj[6][:, rows], U) + jw3 * td(mj[8][:, rows], U)
+        return {
+            "shape_n": Kj.shape[:2], "shape_o": Pj.shape[:2],
+            "K": flat(Kj), "C": flat(Cj), "P": flat(Pj), "V": flat(Vj), "A": flat(Aj),
+            # transposed forms for ν^T Z_i and w̄^T G_i: (p, nv·q)
+            "KT": flat(Kj.transpose(0, 2, 1)), "CT": flat(Cj.transpose(0, 2, 1)),
+            "PT": flat(Pj.transpose(0, 2, 1)), "VT": flat(Vj.transpose(0, 2, 1)),
+            "AT": flat(Aj.transpose(0, 2, 1)), "ri": ri, "gi": gi,
+        }  # fmt: skip
 
     def _ms_eval(
         self, blk: _Block, mats: list[np.ndarray], deriv: bool, zcache: dict
     ) -> tuple[np.ndarray, np.ndarray | None, dict[str, np.ndarray] | None]:
         """Rows Σ_j Σ_o W_roj |y_jo|², their Jacobian Σ W 2 Re(ȳ y_i) and the sensitivities.
-        Z⁻¹ is formed once per (plant, dofs, ω grid) and shared by the channels (``zcache``)."""
+        Z⁻¹ (:class:`~axleopt.tune.sweep_rows.Resolvent`) is formed once per (plant, dofs, ω grid)
+        and shared by the channels (``zcache``)."""
         M, C, K, Ku, Cu, P, Pu, V, Vu, Acc = mats
         w, U, rows, d, W = blk.omega, blk.U, blk.rows, blk.dofs, blk.W
         zkey = (blk.plant, d.tobytes(), w.tobytes())
         if zkey not in zcache:
-            Z = dynamic_stiffness(M[np.ix_(d, d)], C[np.ix_(d, d)], K[np.ix_(d, d)], w)
-            zcache[zkey] = np.linalg.inv(Z)
-        Zinv = zcache[zkey]
+            zcache[zkey] = Resolvent(M[np.ix_(d, d)], C[np.ix_(d, d)], K[np.ix_(d, d)], w)
+        Zr = zcache[zkey]
         r = harmonic_load(Ku[d], Cu[d], w, U)
         G = output_gain(P[rows][:, d], V[rows][:, d], Acc[rows][:, d], w)
         gg = harmonic_load(Pu[rows], Vu[rows], w, U)
-        a = (Zinv @ r[..., None])[..., 0]
+        a = Zr.solve(r)
         y = (G @ a[..., None])[..., 0] + gg  # (J, no)
         val = np.einsum("roj,jo->r", W, np.abs(y) ** 2)
         if not deriv:
@@ -431,12 +482,12 @@ class ReducedPeakNLP:
         jw2, w2 = (1j * w)[:, None], (w**2)[:, None]
         # Z_i a and G_i a as (J, nv·p), then (J, p, nv)
         Zia = (a @ cf["K"] + jw2 * (a @ cf["C"])).reshape(Jn, nv, n).transpose(0, 2, 1)
-        ai = Zinv @ (cf["ri"] - Zia)  # (J, n, nv)
+        ai = Zr.solve(cf["ri"] - Zia)  # (J, n, nv)
         Gia = (a @ cf["P"] + jw2 * (a @ cf["V"]) - w2 * (a @ cf["A"])).reshape(Jn, nv, no)
         yi = Gia.transpose(0, 2, 1) + G @ ai + cf["gi"]  # (J, no, nv)
         dy2 = 2.0 * np.real(np.conj(y)[..., None] * yi)
         jac = W.reshape(W.shape[0], -1) @ dy2.transpose(1, 0, 2).reshape(-1, nv)
-        return val, jac, {"Zinv": Zinv, "G": G, "y": y, "yi": yi, "ai": ai}
+        return val, jac, {"Z": Zr, "G": G, "y": y, "yi": yi, "ai": ai}
 
     def _ms_hess(self, blk: _Block, st: dict[str, Any], lam: np.ndarray) -> np.ndarray:
         """Σ_r λ_r ∂²row_r: with c_jo = Σ_r λ_r W_roj and w = 2 c y,
@@ -447,7 +498,7 @@ class ReducedPeakNLP:
         w, W = blk.omega, blk.W
         jw2, w2 = (1j * w)[:, None], (w**2)[:, None]
         c = (lam @ W.reshape(W.shape[0], -1)).reshape(W.shape[1], W.shape[2]).T  # (J, no)
-        y, yi, ai, Zinv, G = st["y"], st["yi"], st["ai"], st["Zinv"], st["G"]
+        y, yi, ai, Zr, G = st["y"], st["yi"], st["ai"], st["Z"], st["G"]
         Jn, n, nv = ai.shape
         cyi = (np.conj(yi) * c[..., None]).reshape(-1, nv)
         H = 2.0 * (cyi.T @ yi.reshape(-1, nv)).real
@@ -457,7 +508,7 @@ class ReducedPeakNLP:
         aiF = ai.reshape(-1, nv)  # (J n, nv)
         T1 = wG.transpose(1, 0, 2).reshape(nv, -1) @ aiF
         GTw = (np.transpose(G, (0, 2, 1)) @ wb[..., None])[..., 0]
-        nu = (np.transpose(Zinv, (0, 2, 1)) @ GTw[..., None])[..., 0]
+        nu = Zr.solve(GTw, transpose=True)
         nZ = (nu @ cf["KT"] + jw2 * (nu @ cf["CT"])).reshape(Jn, nv, n)
         T2 = nZ.transpose(1, 0, 2).reshape(nv, -1) @ aiF
         H += (T1 + T1.T).real - (T2 + T2.T).real
@@ -471,16 +522,23 @@ class ReducedPeakNLP:
         """The extra constraints' rows of a constraint vector."""
         return g[self.n_sum : self.n_sum + len(self.extra)]
 
-    def solve(self, x0: np.ndarray) -> NLPSolution:
-        """Run Ipopt from the scaled design x0 (clipped into the bounds), t from its worst item."""
+    def solve(self, x0: np.ndarray, warm: WarmStart | None = None) -> NLPSolution:
+        """Run Ipopt from the scaled design x0 (clipped into the bounds), t from its worst item;
+        ``warm``: the multipliers of an earlier solve by row key (Ipopt's warm start)."""
         x0 = self.design.clip(x0)
         g0 = self.evaluate(np.r_[x0, 0.0], derivatives=False).g
-        t0v = max([float(g0[off : off + nout * N].max()) for si, nout, N, off in self.sum_rows
-                   if self.sweeps[si].is_objective] + [0.0])  # fmt: skip
+        obj = self._objective_rows
+        t0v = max(float(g0[obj].max()) if obj.size else 0.0, 0.0)
         lbx = np.r_[self.design.x_lower, 0.0]
         ubx = np.r_[self.design.x_upper, np.inf]
+        args: dict[str, Any] = {"x0": np.r_[x0, t0v * 1.0001], "lbx": lbx, "ubx": ubx,
+                                "lbg": self.lbg, "ubg": self.ubg}  # fmt: skip
+        if warm is not None:
+            args["lam_g0"] = np.array([warm.lam_g.get(k, 0.0) for k in self.row_keys])
+            args["lam_x0"] = warm.lam_x
+        solver = self._solver(warm is not None)
         tic = time.perf_counter()
-        sol = self.solver(x0=np.r_[x0, t0v * 1.0001], lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
+        sol = solver(**args)
         extra = slice(self.n_sum, self.n_sum + len(self.extra))
-        return ipopt_solution(self.solver, sol, time.perf_counter() - tic, self.nv, extra,
-                              slice(self.n_ms_off, None))  # fmt: skip
+        return ipopt_solution(solver, sol, time.perf_counter() - tic, self.nv, extra,
+                              slice(self.n_ms_off, None), self.row_keys)  # fmt: skip

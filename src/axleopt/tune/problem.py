@@ -30,6 +30,10 @@ OPERATING_RANGE: tuple[float, float] = (2.0, 44.4)
 #: Formulations of the NLP (:mod:`axleopt.tune.nlp_reduced`, :mod:`axleopt.tune.nlp_full`).
 FORMULATIONS: tuple[str, ...] = ("reduced", "full")
 
+#: Row strategies of the NLP (:mod:`axleopt.tune.multistart`): an exchange (active-set) method
+#: over the verification grid, or every row of the optimiser grid with grid refinement.
+ROW_STRATEGIES: tuple[str, ...] = ("exchange", "all")
+
 
 def _speed_range(field: str, rng: tuple[float, float]) -> None:
     lo, hi = rng
@@ -293,6 +297,12 @@ class SolverOptions:
     ipopt_options : tuple of (key, value)
         Extra CasADi/Ipopt options (e.g. ``(("ipopt.max_iter", 1),)``), over
         :data:`~axleopt.tune.formulation.IPOPT_DEFAULTS`.
+    rows : {"exchange", "all"}
+        Which rows the NLP holds. "exchange" (default): only rows near each sweep's local maxima
+        on the verification grid, plus every row the verification finds violated, re-solved
+        warm-started until the verification holds (``peak_tolerance`` and ``max_refinements``
+        do not apply; the tolerance is 0.1 %). "all": every row of the optimiser grids, refined
+        where the verification disagrees (:mod:`axleopt.tune.multistart`).
     """
 
     formulation: str = "reduced"
@@ -300,10 +310,12 @@ class SolverOptions:
     peak_tolerance: float = 0.02
     max_refinements: int = 4
     ipopt_options: tuple[tuple[str, Any], ...] = ()
+    rows: str = "exchange"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "ipopt_options", tuple(tuple(kv) for kv in self.ipopt_options))
         _choice("formulation", self.formulation, FORMULATIONS)
+        _choice("rows", self.rows, ROW_STRATEGIES)
         if not (isinstance(self.starts, Integral) and self.starts >= 1):
             raise InputError("starts", self.starts, "must be an integer >= 1")
         if not (math.isfinite(self.peak_tolerance) and self.peak_tolerance > 0):
