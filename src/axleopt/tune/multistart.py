@@ -7,16 +7,20 @@ Notes
 the verification grid's: every speed of every sweep's fine grid, every mean-square constraint.
 Only few of them are ever near active, so the NLP holds a working set :class:`RowSet`:
 
-1. at the start design, the speeds of each sweep's local maxima (per output, on the fine grid)
-   at ≥ :data:`NEAR_FRACTION` of their level (objective sweeps: the worst objective item;
-   constraint sweeps: their limit), and the mean-square constraints at ≥ that fraction of their
-   limit; extra constraints (:class:`~axleopt.tune.spec.ExtraConstraint`) are always held;
+1. at the start design, the speeds of each sweep's local maxima and ends (per output, on the fine
+   grid) at ≥ :data:`NEAR_FRACTION` of their level (objective sweeps: the worst objective item;
+   constraint sweeps: their limit), with a row only for those outputs; the mean-square
+   constraints at ≥ that fraction of their limit; every :data:`OBJECTIVE_STRIDE`-th speed of the
+   objective sweeps' optimiser grids; the rows near their level at the end of the previous start;
+   extra constraints (:class:`~axleopt.tune.spec.ExtraConstraint`) are always held;
 2. solve; verify the design on the fine grids (:func:`~axleopt.tune.verify.verify`, numpy, an
    independent path) and every mean-square constraint by the numpy fast path;
 3. if a local maximum exceeds the optimiser's t (objective) or its limit (constraints) by more
-   than :data:`EXCHANGE_TOLERANCE`, add its speed, and the local maxima near their level at the
-   new design, and solve again, warm-started (primal point and Ipopt multipliers by row key,
-   :class:`~axleopt.tune.formulation.WarmStart`); repeat until the verification holds.
+   than :data:`EXCHANGE_TOLERANCE`, add its row, and the local maxima near their level at the
+   new design, drop the held rows below :data:`DROP_FRACTION` of their level, and solve again from
+   the last design (with Ipopt's warm start, the multipliers by row key,
+   :class:`~axleopt.tune.formulation.WarmStart`, when the last design was within
+   :data:`WARM_GAP`); repeat until the verification holds.
 
 At the end the optimiser's t is a lower bound of the optimum of the problem on all fine-grid rows
 (fewer rows: a relaxation) and the verified peak an upper bound (the design is feasible on all of
@@ -42,6 +46,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ..results import json_number
 from .formulation import NLPSolution, PeakFormulation
@@ -66,6 +71,9 @@ DROP_FRACTION = 0.8
 #: objective and constraints are within this fraction of the optimiser's (a large change of the
 #: rows restarts better cold, from the last design) [-].
 WARM_GAP = 0.05
+#: Exchange: the first solve of a start also holds every this-many-th speed of the objective
+#: sweeps' optimiser grids (0.2 m/s in the default band).
+OBJECTIVE_STRIDE = 2
 #: Exchange: largest number of re-solves of one start.
 MAX_EXCHANGE_ROUNDS = 12
 
@@ -317,6 +325,17 @@ def peak_rows(
     return RowSet(tuple(speeds), tuple(masks), tuple(ms))
 
 
+def objective_grid(problem: PeakProblem, stride: int) -> RowSet:
+    """Every ``stride``-th speed of the objective sweeps' optimiser grids, all outputs (the
+    first solve of a start then sees the whole band, not only the start's peaks)."""
+    speeds, masks = [], []
+    for sw in problem.sweeps:
+        v = np.round(sw.speeds[::stride], 9) if sw.is_objective else np.zeros(0)
+        speeds.append(v)
+        masks.append(np.ones((v.size, len(sw.outputs)), bool))
+    return RowSet(tuple(speeds), tuple(masks), ())
+
+
 def refine_grids(
     sweeps: Sequence[Sweep], ver: Verification, t_opt: float, tol: float
 ) -> tuple[list[Sweep], int]:
@@ -420,6 +439,7 @@ class _MultiStart:
         x = self.problem.design.clip(x0)
         chk = self.check(x)
         rows = peak_rows(self.problem, chk, chk.objective, NEAR_FRACTION).union(self.carried)
+        rows = rows.union(objective_grid(self.problem, OBJECTIVE_STRIDE))
         run: _Run | None = None
         warm = None
         while True:
@@ -562,6 +582,17 @@ def solve_peak_problem(
         optimiser's.
     """
     options = options or SolverOptions()
+    # batched small matrices: BLAS threads cost more than they give (docs/tuning.md)
+    with threadpool_limits(1, user_api="blas"):
+        return _solve(problem, starts, options, progress)
+
+
+def _solve(
+    problem: PeakProblem,
+    starts: Sequence[np.ndarray] | None,
+    options: SolverOptions,
+    progress: Callable[[str], None] | None,
+) -> PeakResult:
     t_all = time.perf_counter()
     ms = _MultiStart(problem, options, progress or (lambda s: None))
     x0s = list(starts) if starts is not None else [np.ones(len(problem.design.names))]
