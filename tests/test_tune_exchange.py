@@ -21,7 +21,8 @@ from axleopt.tune import (
     build_problem,
     solve_peak_problem,
 )
-from axleopt.tune.multistart import EXCHANGE_TOLERANCE, RowSet, distinct_maxima
+from axleopt.tune.multistart import EXCHANGE_TOLERANCE
+from axleopt.tune.rows import RowSet, distinct_maxima
 
 
 def _one_dof(L: float = 0.2) -> PeakProblem:

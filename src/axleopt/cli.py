@@ -27,6 +27,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "random",
     "report",
     "tune",
+    "pareto",
     "compare",
     "stability",
     "curve",

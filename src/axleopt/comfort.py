@@ -171,14 +171,19 @@ def sperling_wz(a_s_cm: np.ndarray | float) -> np.ndarray:
     return 0.896 * (2**1.5 * np.asarray(a_s_cm, dtype=float) ** 3) ** 0.1
 
 
-def weighted_ms(omega: np.ndarray, psd: np.ndarray, gain2: np.ndarray) -> tuple[np.ndarray, ...]:
+def weighted_ms(
+    omega: np.ndarray, psd: np.ndarray, gain2: np.ndarray, variance: bool = True
+) -> tuple[np.ndarray, ...]:
     """(mean square, variance of its 5-s estimate) of a weighted PSD; psd (M, ...), gain2 (M,).
 
     The variance is the exact finite-window one,
-    :func:`axleopt.windowstats.mean_square_variance` over :data:`EN12299_WINDOW`.
+    :func:`axleopt.windowstats.mean_square_variance` over :data:`EN12299_WINDOW` (nan without
+    ``variance``).
     """
     Gw = psd * gain2.reshape((-1,) + (1,) * (psd.ndim - 1))
     ms = np.trapezoid(Gw, omega, axis=0)
+    if not variance:
+        return ms, np.full_like(ms, np.nan)
     with np.errstate(invalid="ignore", over="ignore"):
         var = mean_square_variance(omega, np.where(np.isfinite(Gw), Gw, 0.0), EN12299_WINDOW)
     return ms, var
@@ -275,10 +280,14 @@ class RideComfort(ResultExport):
         return fig
 
 
-def comfort_from_response(res: RandomResponse, wb: str = "en12299") -> RideComfort:
+def comfort_from_response(
+    res: RandomResponse, wb: str = "en12299", p95: bool = True
+) -> RideComfort:
     """Ride comfort from a :class:`~axleopt.random_response.RandomResponse` holding the floor PSDs.
 
     ``wb``: the vertical weighting, ``"en12299"`` (EN 12299 Annex A, default) or ``"iso2631-4"``.
+    ``p95=False`` skips the 95th-percentile estimate (its finite-window variance is most of the
+    cost): ``a_y_p95``, ``a_z_p95`` and ``N_MV`` are then nan, the RMS indices unchanged.
     """
     wb_name = vertical_weighting(wb)
     if res.psd is None:
@@ -299,9 +308,11 @@ def comfort_from_response(res: RandomResponse, wb: str = "en12299") -> RideComfo
     Gz = np.moveaxis(res.psd[:, :, iz], 1, 0)
     ay = np.sqrt(np.trapezoid(Gy, w, axis=0))
     az = np.sqrt(np.trapezoid(Gz, w, axis=0))
-    msy, vary = weighted_ms(w, Gy, g_wd2)
-    msz, varz = weighted_ms(w, Gz, g_wb2)
+    msy, vary = weighted_ms(w, Gy, g_wd2, p95)
+    msz, varz = weighted_ms(w, Gz, g_wb2, p95)
     ay95, az95 = p95_rms(msy, vary), p95_rms(msz, varz)
+    if not p95:
+        ay95, az95 = np.full_like(ay95, np.nan), np.full_like(az95, np.nan)
     # Sperling: a in cm/s², PSD per Hz = 2π·PSD per rad/s; ∫ ... df = ∫ ... dω/2π -> same integral
     asy = 100 * np.sqrt(np.trapezoid(Gy * by2[:, None, None], w, axis=0))
     asz = 100 * np.sqrt(np.trapezoid(Gz * bz2[:, None, None], w, axis=0))
@@ -324,6 +335,7 @@ def ride_indices(
     speeds: Sequence[float] | np.ndarray,
     load: str | float = "empty",
     wb: str = "en12299",
+    p95: bool = True,
 ) -> RideComfort:
     """Ride comfort (N_MV, Wz, weighted RMS) of a coach on a random track at each speed.
 
@@ -342,6 +354,9 @@ def ride_indices(
         Only used when ``num`` is a CoachParams.
     wb : {"en12299", "iso2631-4"}
         Vertical weighting Wb: EN 12299 Annex A (default) or ISO 2631-4 (module notes).
+    p95 : bool
+        Also the 95th-percentile estimate of the 5-s RMS (``N_MV``); False: nan there, for
+        callers that need only the RMS indices (:func:`comfort_from_response`).
     """
     vertical_weighting(wb)  # validate before any work
     coach = ""
@@ -349,4 +364,4 @@ def ride_indices(
         coach = num.name
         num = CoachModel(num, load).nominal
     res = random_response(num, spectrum, speeds, ACCEL_NAMES, keep_psd=True, coach=coach)
-    return comfort_from_response(res, wb)
+    return comfort_from_response(res, wb, p95)

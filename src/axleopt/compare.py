@@ -119,6 +119,46 @@ class ComfortRow:
     Wz_y: float | None
 
 
+@dataclass(frozen=True)
+class PageSection:
+    """A further section of the comparison page, e.g. the tuning's trade-off front or the
+    tolerance spread of the nominal and robust designs: a title, a paragraph, a table and figures.
+
+    :func:`write_comparison` writes the table as ``<key>.csv``, ``data`` (if any) as
+    ``<key>.json`` and each figure as ``<stem>.png``/``.svg``; the page shows them after the peaks.
+
+    Attributes
+    ----------
+    key : str
+        File stem of the section's table (letters, digits, ``_`` and ``-``).
+    title, text : str
+        Heading and paragraph (plain text, escaped on the page).
+    header : tuple of str
+        Column names of the table (one name per quantity, as in the CSV).
+    rows : list of tuple
+        Table rows.
+    figures : tuple of (stem, title, callable)
+        Figures, made by the callable (no argument, returns a matplotlib figure) when written.
+    data : dict, optional
+        JSON-ready numbers of the section.
+    """
+
+    key: str
+    title: str
+    text: str
+    header: tuple[str, ...]
+    rows: list[tuple[Any, ...]]
+    figures: tuple[tuple[str, str, Any], ...] = ()
+    data: dict[str, Any] | None = None
+
+    def __post_init__(self) -> None:
+        import re
+
+        for stem in (self.key, *(f[0] for f in self.figures)):
+            if not re.fullmatch(r"[A-Za-z0-9_-]{1,64}", stem):
+                raise InputError("key", stem, "must be 1-64 letters, digits, '_' or '-'")
+
+
 @dataclass
 class ComparisonResult:
     """Numbers (and, once written, files) of a comparison.
@@ -146,6 +186,8 @@ class ComparisonResult:
         The coaches compared.
     files : list of str
         Written files, relative to the output folder.
+    sections : list of PageSection
+        Further sections of the page (written with the comparison).
     """
 
     coaches: list[str]
@@ -161,6 +203,7 @@ class ComparisonResult:
     floor: dict[tuple[str, str, str], np.ndarray] = field(default_factory=dict, repr=False)
     params: list[CoachParams] = field(default_factory=list, repr=False)
     files: list[str] = field(default_factory=list)
+    sections: list[PageSection] = field(default_factory=list)
 
     def peak(self, coach: str, track: str, load: str, quantity: str, where: str = "band") -> float:
         """A peak value from :attr:`peaks` (``where`` = "band" or "overall")."""
@@ -411,6 +454,7 @@ def write_comparison(
         atomic_write_text(tmp / "comparison.json", json.dumps(result.to_dict(), indent=1))
         files.append("comparison.json")
         links = _analysis_reports(result, tmp, files) if analysis and figures else []
+        sections = [_write_section(sec, tmp, files, figures) for sec in result.sections]
         html = _template_env().get_template("compare.html.j2").render(
             coaches=result.coaches, band=result.band, peaks=result.peaks, force_figs=force_figs,
             ride_figs=ride_figs, static=result.static_deflection_m, loads=LOADS, modes=result.modes,
@@ -418,10 +462,29 @@ def write_comparison(
             analysis=links, comfort=result.comfort, headline=result.headline(),
             headline_track=result.tracks[0].name, grid_step=float(np.median(np.diff(result.speeds))),
             speed_range=(float(result.speeds.min()), float(result.speeds.max())),
+            sections=sections,
         )  # fmt: skip
         atomic_write_text(tmp / "index.html", html)
         files.append("index.html")
     return result
+
+
+def _write_section(
+    sec: PageSection, folder: Path, files: list[str], figures: bool
+) -> dict[str, Any]:
+    """Write one :class:`PageSection`'s table, JSON and figures; its entry of the HTML page."""
+    write_csv(folder / f"{sec.key}.csv", sec.header, sec.rows)
+    files.append(f"{sec.key}.csv")
+    if sec.data is not None:
+        atomic_write_text(folder / f"{sec.key}.json", json.dumps(sec.data, indent=1))
+        files.append(f"{sec.key}.json")
+    figs = (
+        [_save(make(), folder, stem, title, files) for stem, title, make in sec.figures]
+        if figures
+        else []
+    )
+    return {"title": sec.title, "text": sec.text, "header": sec.header, "rows": sec.rows,
+            "csv": f"{sec.key}.csv", "figures": figs}  # fmt: skip
 
 
 def _save(fig: Any, folder: Path, stem: str, title: str, files: list[str]) -> dict[str, str]:
@@ -464,6 +527,7 @@ def compare(
     analysis: bool = True,
     comfort_track: str | None = None,
     comfort_speeds: Sequence[float] = COMFORT_SPEEDS,
+    sections: Sequence[PageSection] = (),
 ) -> ComparisonResult:
     """Compare two or more coaches and write figures, CSV and an HTML page into ``out``.
 
@@ -489,7 +553,10 @@ def compare(
         A random-track spectrum (:func:`axleopt.spectra.spectrum_preset`): adds ``comfort.csv``
         with EN 12299 N_MV (from the weighted RMS) and Sperling Wz (worst floor point) of every
         coach and load at ``comfort_speeds`` [m/s] (:func:`axleopt.comfort.ride_indices`).
+    sections : sequence of PageSection
+        Further sections of the page (e.g. the trade-off front of :mod:`axleopt.tune.pareto`).
     """
     check_out(out)
     result = compare_coaches(coaches, band, speeds, tracks, comfort_track, comfort_speeds)
+    result.sections = list(sections)
     return write_comparison(result, out, figures, analysis)

@@ -49,12 +49,13 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from ..results import json_number
-from .formulation import NLPSolution, PeakFormulation
+from .formulation import NLPSolution, PeakFormulation, WarmStart
 from .nlp_full import PeakNLP
 from .nlp_reduced import NLPCache, ReducedPeakNLP
 from .problem import SolverOptions
-from .spec import PeakProblem, Sweep, local_maxima
-from .verify import Verification, verify
+from .rows import Check, RowSet, check_design, objective_grid, peak_rows, refine_grids
+from .spec import PeakProblem, Sweep
+from .verify import Verification
 
 #: Largest verified relative constraint excess of a feasible design [-].
 FEASIBILITY_TOLERANCE = 1e-3
@@ -192,173 +193,17 @@ class PeakResult:
     message: str = ""
 
 
-@dataclass(frozen=True)
-class RowSet:
-    """The rows an exchange NLP holds: per sweep of the problem its working speeds [m/s] and which
-    outputs have a row at each ((n_speeds, n_outputs) bool), and the indices of the mean-square
-    constraints held (extra constraints are always held)."""
+@dataclass
+class Session:
+    """What consecutive solves of related problems share (the same plants, design, sweeps and
+    mean-square constraints, e.g. the points of a trade-off front, whose problems differ only in
+    the limits of some rows): the NLPs' design-independent pieces (``cache``), the rows held near
+    their level at the end of the last solve (``rows``) and its multipliers (``warm``, for
+    Ipopt's warm start of the next solve's first start)."""
 
-    speeds: tuple[np.ndarray, ...]
-    masks: tuple[np.ndarray, ...]
-    mean_square: tuple[int, ...]
-
-    def key(self) -> tuple:
-        return (tuple(s.tobytes() for s in self.speeds), tuple(m.tobytes() for m in self.masks),
-                self.mean_square)  # fmt: skip
-
-    def union(self, other: RowSet | None) -> RowSet:
-        if other is None:
-            return self
-        speeds, masks = [], []
-        for va, ma, vb, mb in zip(self.speeds, self.masks, other.speeds, other.masks, strict=True):
-            v = np.union1d(va, vb)
-            m = np.zeros((v.size, ma.shape[1]), bool)
-            m[np.searchsorted(v, va)] |= ma
-            m[np.searchsorted(v, vb)] |= mb
-            speeds.append(v)
-            masks.append(m)
-        return RowSet(tuple(speeds), tuple(masks),
-                      tuple(sorted(set(self.mean_square) | set(other.mean_square))))  # fmt: skip
-
-    def n_speeds(self) -> int:
-        return int(sum(s.size for s in self.speeds))
-
-    def contains(self, other: RowSet) -> bool:
-        """Every row of ``other`` is held here."""
-        return self.union(other).n_rows() == self.n_rows() and set(other.mean_square) <= set(
-            self.mean_square
-        )
-
-    def keep(self, problem: PeakProblem, chk: Check, level: float, factor: float) -> RowSet:
-        """The rows whose value at the checked design is ≥ factor × their level (objective rows:
-        ``level``; constraint rows: their limit); the others are dropped."""
-        speeds, masks = [], []
-        for sw, v, m in zip(problem.sweeps, self.speeds, self.masks, strict=True):
-            e = chk.ver.sweeps[sw.name]
-            idx = np.clip(np.searchsorted(np.round(e.speeds, 9), v), 0, e.speeds.size - 1)
-            lev = (
-                np.full(len(sw.outputs), level) if sw.is_objective else np.asarray(sw.limit, float)
-            )
-            m = m & (e.amplitude[idx] >= factor * lev[None, :])
-            held = m.any(axis=1)
-            speeds.append(v[held])
-            masks.append(m[held])
-        ms = [i for i in self.mean_square
-              if np.any(chk.ms[i] >= factor * (level if getattr(problem.mean_square[i], "objective", False)
-                                               else np.asarray(problem.mean_square[i].upper, float)))]  # fmt: skip
-        return RowSet(tuple(speeds), tuple(masks), tuple(ms))
-
-    def n_rows(self) -> int:
-        return int(sum(m.sum() for m in self.masks))
-
-
-@dataclass(frozen=True)
-class Check:
-    """A design verified by the numpy path: the fine-grid sweeps (``ver``), every mean-square
-    constraint's rows (``ms``, row / limit), the verified ``objective`` [-] (worst objective item,
-    sweeps and mean-square objectives) and the largest relative constraint excess ``violation``."""
-
-    ver: Verification
-    ms: tuple[np.ndarray, ...]
-    objective: float
-    violation: float
-
-
-def check_design(problem: PeakProblem, x: np.ndarray) -> Check:
-    """Verify the scaled design ``x``: :func:`~axleopt.tune.verify.verify` on the fine grids, and
-    the mean-square rows on their grids by the numpy fast path."""
-    ver = verify(problem, x)
-    ms = tuple(con.evaluate(problem.numeric(con.plant, x)) for con in problem.mean_square)
-    objective, violation = ver.objective, ver.max_violation
-    for con, rows in zip(problem.mean_square, ms, strict=True):
-        if getattr(con, "objective", False):
-            objective = max(objective, float(rows.max()))
-        else:
-            violation = max(violation, float(np.max(rows / np.asarray(con.upper, float))) - 1.0)
-    return Check(ver, ms, objective, violation)
-
-
-def distinct_maxima(y: np.ndarray, rel: float = 1e-9) -> np.ndarray:
-    """Indices of the local maxima of a 1-d array and of its two ends; a plateau (equal within
-    ``rel``, e.g. the off-band ratio of a design to its own envelope, 1 up to rounding) counts once,
-    at its first point."""
-    if y.size < 3:
-        return np.arange(y.size)
-    tol = rel * np.abs(y)
-    left = np.r_[True, y[1:] > y[:-1] + tol[1:]]
-    right = np.r_[y[:-1] >= y[1:] - tol[:-1], True]
-    inner = np.flatnonzero(left & right)
-    return np.unique(np.r_[0, inner, y.size - 1])
-
-
-def peak_rows(
-    problem: PeakProblem, chk: Check, level: float, factor: float | dict[str, float]
-) -> RowSet:
-    """The rows whose local maxima reach ``factor`` × their level: per sweep the fine-grid
-    speeds of the local maxima of each output at ≥ factor·level (objective sweeps: ``level``,
-    constraint sweeps: their limit), and the mean-square constraints with a row at ≥ factor × its
-    limit (objectives: × ``level``); ``factor`` may be a dict by "objective" / "constraint"."""
-    fo, fc = (
-        (factor["objective"], factor["constraint"]) if isinstance(factor, dict) else (factor,) * 2
-    )
-    speeds, masks = [], []
-    for sw in problem.sweeps:
-        e = chk.ver.sweeps[sw.name]
-        lev = np.full(len(sw.outputs), level) if sw.is_objective else np.asarray(sw.limit, float)
-        f = fo if sw.is_objective else fc
-        hits = []
-        for o in range(e.amplitude.shape[1]):
-            pk = distinct_maxima(e.amplitude[:, o])
-            hits.append((np.round(e.speeds[pk[e.amplitude[pk, o] >= f * lev[o]]], 9), o))
-        v = np.unique(np.concatenate([h[0] for h in hits]))
-        m = np.zeros((v.size, len(sw.outputs)), bool)
-        for sp, o in hits:
-            m[np.searchsorted(v, sp), o] = True
-        speeds.append(v)
-        masks.append(m)
-    ms = []
-    for i, (con, rows) in enumerate(zip(problem.mean_square, chk.ms, strict=True)):
-        obj = getattr(con, "objective", False)
-        lim = level if obj else np.asarray(con.upper, float)
-        if np.any(rows >= (fo if obj else fc) * lim):
-            ms.append(i)
-    return RowSet(tuple(speeds), tuple(masks), tuple(ms))
-
-
-def objective_grid(problem: PeakProblem, stride: int) -> RowSet:
-    """Every ``stride``-th speed of the objective sweeps' optimiser grids, all outputs (the
-    first solve of a start then sees the whole band, not only the start's peaks)."""
-    speeds, masks = [], []
-    for sw in problem.sweeps:
-        v = np.round(sw.speeds[::stride], 9) if sw.is_objective else np.zeros(0)
-        speeds.append(v)
-        masks.append(np.ones((v.size, len(sw.outputs)), bool))
-    return RowSet(tuple(speeds), tuple(masks), ())
-
-
-def refine_grids(
-    sweeps: Sequence[Sweep], ver: Verification, t_opt: float, tol: float
-) -> tuple[list[Sweep], int]:
-    """Add the fine-grid speeds of local peaks above the optimiser's level (objective sweeps:
-    t_opt·(1 + tol)) or above their limit (constraint sweeps) to the grids; also the count added."""
-    new, added = [], 0
-    for sw in sweeps:
-        e = ver.sweeps[sw.name]
-        amp, speeds = e.amplitude, e.speeds
-        if sw.is_objective:
-            over = amp > t_opt * (1 + tol)
-        else:
-            over = amp > np.asarray(sw.limit)[None, :] * (1 + 1e-4)
-        add: list[float] = []
-        for o in range(amp.shape[1]):
-            if not over[:, o].any():
-                continue
-            peaks = local_maxima(amp[:, o])
-            add.extend(speeds[peaks[over[peaks, o]]].tolist())
-        add_arr = np.setdiff1d(np.unique(np.round(add, 9)), sw.speeds)
-        added += add_arr.size
-        new.append(sw.with_speeds(np.concatenate([sw.speeds, add_arr])) if add_arr.size else sw)
-    return new, added
+    cache: NLPCache = field(default_factory=NLPCache)
+    rows: RowSet | None = None
+    warm: WarmStart | None = None
 
 
 @dataclass
@@ -385,12 +230,14 @@ class _Run:
 class _MultiStart:
     """Builds the formulations (one per row set or grid, cached) and runs the starts."""
 
-    def __init__(self, problem: PeakProblem, options: SolverOptions, say: Callable[[str], None]):
+    def __init__(self, problem: PeakProblem, options: SolverOptions, say: Callable[[str], None],
+                 session: Session) -> None:  # fmt: skip
         self.problem, self.options, self.say = problem, options, say
         self.build_time = 0.0
         self._cache: dict[tuple, PeakFormulation] = {}
-        self._shared = NLPCache()
-        self.carried: RowSet | None = None
+        self._shared = session.cache
+        self.carried: RowSet | None = session.rows
+        self.warm: WarmStart | None = session.warm
 
     def formulation(
         self, problem: PeakProblem, key: tuple, masks: list[np.ndarray] | None = None
@@ -441,7 +288,7 @@ class _MultiStart:
         rows = peak_rows(self.problem, chk, chk.objective, NEAR_FRACTION).union(self.carried)
         rows = rows.union(objective_grid(self.problem, OBJECTIVE_STRIDE))
         run: _Run | None = None
-        warm = None
+        warm, self.warm = self.warm, None  # a session's multipliers: the first solve only
         while True:
             rp, masks = self.row_problem(rows)
             nlp = self.formulation(rp, ("rows",) + rows.key(), masks)
@@ -560,6 +407,7 @@ def solve_peak_problem(
     starts: Sequence[np.ndarray] | None = None,
     options: SolverOptions | None = None,
     progress: Callable[[str], None] | None = None,
+    session: Session | None = None,
 ) -> PeakResult:
     """Solve the epigraph problem from several starts with verification (exchange method or grid
     refinement, ``options.rows``).
@@ -573,6 +421,9 @@ def solve_peak_problem(
         Formulation, row strategy, tolerances and Ipopt options (``starts`` is not used here).
     progress : callable, optional
         Receives one line per solve.
+    session : Session, optional
+        Shared with earlier solves of related problems (a continuation): their cache, rows and
+        multipliers start this one, and this one's are left there for the next.
 
     Returns
     -------
@@ -584,7 +435,7 @@ def solve_peak_problem(
     options = options or SolverOptions()
     # batched small matrices: BLAS threads cost more than they give (docs/tuning.md)
     with threadpool_limits(1, user_api="blas"):
-        return _solve(problem, starts, options, progress)
+        return _solve(problem, starts, options, progress, session or Session())
 
 
 def _solve(
@@ -592,9 +443,10 @@ def _solve(
     starts: Sequence[np.ndarray] | None,
     options: SolverOptions,
     progress: Callable[[str], None] | None,
+    session: Session,
 ) -> PeakResult:
     t_all = time.perf_counter()
-    ms = _MultiStart(problem, options, progress or (lambda s: None))
+    ms = _MultiStart(problem, options, progress or (lambda s: None), session)
     x0s = list(starts) if starts is not None else [np.ones(len(problem.design.names))]
     best: _Run | None = None
     if options.rows == "exchange":
@@ -612,6 +464,8 @@ def _solve(
             ms.refine(run)
             if run.good and (best is None or run.chk.objective < best.chk.objective):
                 best = run
+    session.rows = ms.carried
+    session.warm = best.res.warm if best is not None else None
     records = [ms.record(r) for r in runs]
     timings = {"build_s": ms.build_time, "solve_s": sum(r.wall_time_s for r in records),
                "total_s": time.perf_counter() - t_all}  # fmt: skip
@@ -641,7 +495,7 @@ def _ride_values(problem: PeakProblem, chk: Check, active: list[str]) -> dict[st
         idx = con.index_values(rows)
         for rn, rv, iv, lim in zip(con.row_names, ratio, idx, con.limit_index, strict=True):
             out[f"{con.name}:{rn}"] = RideValue(float(rv), float(iv), float(lim))
-            if rv >= ACTIVE_FRACTION and not getattr(con, "objective", False):
+            if rv >= ACTIVE_FRACTION and not con.objective:
                 active.append(f"{con.name}:{rn} at {rv * 100:.1f} % of its limit (mean square)")
     return out
 

@@ -66,7 +66,7 @@ from .formulation import (
     ipopt_solution,
 )
 from .spec import PeakProblem
-from .sweep_rows import Resolvent, SweepGroup
+from .sweep_rows import Flat, Resolvent, SweepGroup, flat_product, output_fixed
 
 
 class NumpyCallback(ca.Callback):
@@ -239,7 +239,7 @@ class ReducedPeakNLP:
         for con in self.ms:
             plant = problem.plants[con.plant]
             oidx = [plant.output_names.index(o) for o in con.outputs]
-            objective = bool(getattr(con, "objective", False))
+            objective = bool(con.objective)
             for gi, grp in enumerate(con.groups):
                 dofs, outs = self._structure(con.plant, grp.U[0], con.outputs)
                 if not outs.any():
@@ -436,23 +436,17 @@ class ReducedPeakNLP:
         w, U = blk.omega, blk.U
         jw3 = 1j * w[:, None, None]
 
-        def flat(A: np.ndarray) -> np.ndarray:  # (nv, p, q) -> (q, nv·p)
-            return np.ascontiguousarray(A.transpose(2, 0, 1).reshape(A.shape[2], -1))
-
-        def td(A: np.ndarray, b: np.ndarray) -> np.ndarray:  # -> (J, p, nv)
-            return (b @ flat(A)).reshape(b.shape[0], A.shape[0], A.shape[1]).transpose(0, 2, 1)
-
         Kj, Cj = mj[2][:, d][:, :, d], mj[1][:, d][:, :, d]
         Pj, Vj, Aj = (mj[i][:, rows][:, :, d] for i in (5, 7, 9))
-        ri = td(mj[3][:, d], U) + jw3 * td(mj[4][:, d], U)
-        gi = td(mj[6][:, rows], U) + jw3 * td(mj[8][:, rows], U)
+        ri = flat_product(mj[3][:, d], U) + jw3 * flat_product(mj[4][:, d], U)
+        gi = flat_product(mj[6][:, rows], U) + jw3 * flat_product(mj[8][:, rows], U)
         return {
             "shape_n": Kj.shape[:2], "shape_o": Pj.shape[:2],
-            "K": flat(Kj), "C": flat(Cj), "P": flat(Pj), "V": flat(Vj), "A": flat(Aj),
+            "K": Flat(Kj), "C": Flat(Cj), "P": Flat(Pj), "V": Flat(Vj), "A": Flat(Aj),
             # transposed forms for ν^T Z_i and w̄^T G_i: (p, nv·q)
-            "KT": flat(Kj.transpose(0, 2, 1)), "CT": flat(Cj.transpose(0, 2, 1)),
-            "PT": flat(Pj.transpose(0, 2, 1)), "VT": flat(Vj.transpose(0, 2, 1)),
-            "AT": flat(Aj.transpose(0, 2, 1)), "ri": ri, "gi": gi,
+            "KT": Flat(Kj.transpose(0, 2, 1)), "CT": Flat(Cj.transpose(0, 2, 1)),
+            "PT": Flat(Pj.transpose(0, 2, 1)), "VT": Flat(Vj.transpose(0, 2, 1)),
+            "AT": Flat(Aj.transpose(0, 2, 1)), "ri": ri, "gi": gi,
         }  # fmt: skip
 
     def _ms_eval(
@@ -483,8 +477,10 @@ class ReducedPeakNLP:
         # Z_i a and G_i a as (J, nv·p), then (J, p, nv)
         Zia = (a @ cf["K"] + jw2 * (a @ cf["C"])).reshape(Jn, nv, n).transpose(0, 2, 1)
         ai = Zr.solve(cf["ri"] - Zia)  # (J, n, nv)
-        Gia = (a @ cf["P"] + jw2 * (a @ cf["V"]) - w2 * (a @ cf["A"])).reshape(Jn, nv, no)
-        yi = Gia.transpose(0, 2, 1) + G @ ai + cf["gi"]  # (J, no, nv)
+        yi = G @ ai + cf["gi"]  # (J, no, nv)
+        if not output_fixed(cf):
+            Gia = (a @ cf["P"] + jw2 * (a @ cf["V"]) - w2 * (a @ cf["A"])).reshape(Jn, nv, no)
+            yi += Gia.transpose(0, 2, 1)
         dy2 = 2.0 * np.real(np.conj(y)[..., None] * yi)
         jac = W.reshape(W.shape[0], -1) @ dy2.transpose(1, 0, 2).reshape(-1, nv)
         return val, jac, {"Z": Zr, "G": G, "y": y, "yi": yi, "ai": ai}
@@ -504,9 +500,11 @@ class ReducedPeakNLP:
         H = 2.0 * (cyi.T @ yi.reshape(-1, nv)).real
         wb = np.conj(2.0 * c * y)  # (J, no)
         # w̄^T G_i and ν^T Z_i as (J, nv, n)
-        wG = (wb @ cf["PT"] + jw2 * (wb @ cf["VT"]) - w2 * (wb @ cf["AT"])).reshape(Jn, nv, n)
         aiF = ai.reshape(-1, nv)  # (J n, nv)
-        T1 = wG.transpose(1, 0, 2).reshape(nv, -1) @ aiF
+        T1 = np.zeros((nv, nv))
+        if not output_fixed(cf):
+            wG = (wb @ cf["PT"] + jw2 * (wb @ cf["VT"]) - w2 * (wb @ cf["AT"])).reshape(Jn, nv, n)
+            T1 = wG.transpose(1, 0, 2).reshape(nv, -1) @ aiF
         GTw = (np.transpose(G, (0, 2, 1)) @ wb[..., None])[..., 0]
         nu = Zr.solve(GTw, transpose=True)
         nZ = (nu @ cf["KT"] + jw2 * (nu @ cf["CT"])).reshape(Jn, nv, n)

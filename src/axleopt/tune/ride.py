@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -81,6 +81,9 @@ class MeanSquareConstraint:
         The index limit each row stands for (N_MV or Wz).
     speed : float
         [m/s].
+    objective : bool
+        The rows are objective items (row ≤ t, the ride as objective of the epigraph problem)
+        instead of constraints (row ≤ upper); see :func:`as_objective`.
     """
 
     name: str
@@ -92,6 +95,7 @@ class MeanSquareConstraint:
     kind: str
     limit_index: np.ndarray
     speed: float
+    objective: bool = False
 
     @property
     def n_rows(self) -> int:
@@ -108,6 +112,25 @@ class MeanSquareConstraint:
     def index_values(self, rows: np.ndarray) -> np.ndarray:
         """The ride index of each row from its (normalised) value: N_MV or Wz."""
         return index_from_ratio(self.kind, np.asarray(rows, float), self.limit_index)
+
+
+def with_index_limit(con: MeanSquareConstraint, limit: float) -> MeanSquareConstraint:
+    """The constraint with another absolute limit of its index (N_MV or Wz) for every row, on the
+    same grid and weights: upper = ms(limit) / ms(limit_index) (the rows stay normalised by the
+    limit they were built with)."""
+    if not (math.isfinite(limit) and limit > 0):
+        raise InputError("limit", limit, "must be a number > 0")
+    lim = np.full(con.n_rows, float(limit))
+    if con.kind == "nmv":
+        upper = (lim / con.limit_index) ** 2
+    else:
+        upper = ms_from_wz(lim) / ms_from_wz(con.limit_index)
+    return replace(con, upper=upper)
+
+
+def as_objective(con: MeanSquareConstraint) -> MeanSquareConstraint:
+    """The constraint's rows as objective items (min max row, the ride as objective)."""
+    return replace(con, objective=True)
 
 
 def wz_from_ms(ms_cm: np.ndarray) -> np.ndarray:

@@ -29,6 +29,27 @@ def flat(A: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(A.transpose(2, 0, 1).reshape(A.shape[2], -1))
 
 
+class Flat:
+    """A design-coefficient tensor A (nv, p, q) (∂K/∂x_i, ...) for the products ``b @ Flat(A)`` =
+    ``b @ flat(A)``, b (N, q) -> (N, nv·p), one dense matrix product; ``zero`` when A has no
+    nonzero (e.g. the output matrices of the floor accelerations, which no design moves), so that
+    callers skip the product."""
+
+    __array_ufunc__ = None  # numpy defers ``b @ self`` to __rmatmul__
+
+    def __init__(self, A: np.ndarray) -> None:
+        self.F = flat(A)
+        self.zero = not self.F.any()
+
+    def __rmatmul__(self, b: np.ndarray) -> np.ndarray:
+        return b @ self.F
+
+
+def output_fixed(cf: dict[str, Any]) -> bool:
+    """No design variable moves the output matrices P, V, A_cc of these coefficients (G_i = 0)."""
+    return all(cf[k].zero for k in cf if k in ("P", "V", "Acc", "A"))
+
+
 def flat_product(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(A_i b_j) for every design variable i and point j: A (nv, p, q), b (J, q) -> (J, p, nv)."""
     return (b @ flat(A)).reshape(b.shape[0], A.shape[0], A.shape[1]).transpose(0, 2, 1)
@@ -178,9 +199,9 @@ class SweepGroup:
             jw = 1j * w[:, None, None]
             ri = flat_product(mj["K_u"], U) + jw * flat_product(mj["C_u"], U)  # (N, n, nv)
             gi = (flat_product(mj["Pu"], U) + jw * flat_product(mj["Vu"], U)) * isc[..., None]
-            cf = {k: flat(mj[k]) for k in ("K", "C", "P", "V", "Acc")}
+            cf = {k: Flat(mj[k]) for k in ("K", "C", "P", "V", "Acc")}
             cf.update(
-                {k + "T": flat(mj[k].transpose(0, 2, 1)) for k in ("K", "C", "P", "V", "Acc")}
+                {k + "T": Flat(mj[k].transpose(0, 2, 1)) for k in ("K", "C", "P", "V", "Acc")}
             )
             self._coef = {**cf, "ri": ri, "gi": gi}
         return self._coef
@@ -213,8 +234,10 @@ class SweepGroup:
         jw, w2 = (1j * w)[:, None], (w**2)[:, None]
         Zia = (a @ cf["K"] + jw * (a @ cf["C"])).reshape(N, nv, n).transpose(0, 2, 1)
         ai = Zr.solve(cf["ri"] - Zia)  # (N, n, nv)
-        Gia = (a @ cf["P"] + jw * (a @ cf["V"]) - w2 * (a @ cf["Acc"])).reshape(N, nv, no)
-        yi = Gia.transpose(0, 2, 1) * isc[..., None] + G @ ai + cf["gi"]  # (N, no, nv)
+        yi = G @ ai + cf["gi"]  # (N, no, nv)
+        if not output_fixed(cf):
+            Gia = (a @ cf["P"] + jw * (a @ cf["V"]) - w2 * (a @ cf["Acc"])).reshape(N, nv, no)
+            yi += Gia.transpose(0, 2, 1) * isc[..., None]
         m_safe = np.where(mod > 0, mod, 1.0)  # outputs without a row: y = 0
         mi = np.real(np.conj(y)[..., None] * yi) / m_safe[..., None]
         dS = self.A @ mi.reshape(-1, nv)
@@ -235,9 +258,11 @@ class SweepGroup:
         jw, w2 = (1j * w)[:, None], (w**2)[:, None]
         aiF = ai.reshape(-1, nv)
         # Re[ conj(w)^T (G_i a_j + G_j a_i) ]: conj(w)^T G_i as (N, nv, n)
-        ws = wb * isc
-        wG = (ws @ cf["PT"] + jw * (ws @ cf["VT"]) - w2 * (ws @ cf["AccT"])).reshape(N, nv, n)
-        T1 = wG.transpose(1, 0, 2).reshape(nv, -1) @ aiF
+        T1 = np.zeros((nv, nv))
+        if not output_fixed(cf):
+            ws = wb * isc
+            wG = (ws @ cf["PT"] + jw * (ws @ cf["VT"]) - w2 * (ws @ cf["AccT"])).reshape(N, nv, n)
+            T1 = wG.transpose(1, 0, 2).reshape(nv, -1) @ aiF
         # ν: Z^T ν = G^T conj(w); then −Re[ν^T (Z_i a_j + Z_j a_i)]
         GTw = (np.transpose(st["G"], (0, 2, 1)) @ wb[..., None])[..., 0]
         nu = st["Z"].solve(GTw, transpose=True)

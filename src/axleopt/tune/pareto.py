@@ -1,0 +1,507 @@
+"""The trade-off front of the worst band force ratio against a second quantity, by ε-constraint.
+
+Notes
+-----
+The second quantity q is a set of rows of the tuning problem whose limit is ε
+(:class:`FrontQuantity`, pluggable): the ride index here (:class:`RideQuantity`, the random-track
+mean-square rows of :mod:`axleopt.tune.ride`, N_MV from the weighted RMS, worst floor point, load
+case and speed); the running-stability margin is meant to be another one. The front is
+
+1. the force optimum: min t (the band objective) with the quantity's rows off, from the
+   multi-start's starting points; its quantity q_F;
+2. the quantity optimum: min q with the band objective off, from the force optimum and the nominal
+   design; its quantity q_Q;
+3. ε-points: min t s.t. q ≤ ε for ε from q_F to q_Q (``n_points``, equally spaced), each solved
+   from its neighbour's design, working rows and multipliers (:class:`~axleopt.tune.multistart.
+   Session`); a point whose solve fails is retried from the quantity optimum, which is feasible
+   for every ε ≥ q_Q. A backward pass re-solves a point from its tighter neighbour when that one
+   has the smaller force (the front must be monotone: less force only with a larger ε);
+4. every point is verified: the force on the fine grids (numpy), the other constraints likewise,
+   and q by its own independent computation (:meth:`FrontQuantity.verified`, for the ride
+   :func:`axleopt.comfort.ride_indices` on its adaptive grid) within
+   :data:`~axleopt.tune.verify.MET_TOLERANCE` of ε. A point that did not converge or fails its
+   verification is kept as such (``feasible`` False) and never drawn as a front point.
+
+The knee is the feasible point farthest from the chord between the two end points, with force and
+quantity each scaled by its range over the front (the point of the largest "bulge": beyond it a
+further gain in one objective costs a growing amount of the other).
+
+References
+----------
+.. [1] Y. Y. Haimes, L. S. Lasdon, D. A. Wismer, "On a bicriterion formulation of the problems of
+       integrated system identification and system optimization", IEEE Trans. SMC 1 (1971)
+       296-297 (the ε-constraint method).
+.. [2] I. Das, "On characterizing the 'knee' of the Pareto curve based on normal-boundary
+       intersection", Struct. Optim. 18 (1999) 107-115.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from ..errors import InputError
+from ..model import CoachModel
+from ..params import CoachParams
+from ..results import json_number
+from .coach import build_problem, coach_start_points
+from .multistart import PeakResult, Session, solve_peak_problem
+from .problem import SolverOptions, TuningProblem
+from .ride import as_objective, with_index_limit
+from .rows import check_design
+from .spec import PeakProblem
+from .verify import MET_TOLERANCE, band_peaks
+
+#: Fewest points of a front.
+MIN_POINTS = 3
+#: Smallest scaled distance from the chord of a knee [-]; below it the front has none.
+KNEE_MIN_DISTANCE = 1e-3
+#: Ipopt iterations of a point's solve from its neighbour before it is retried from the quantity
+#: optimum (an ε below what the neighbour's basin reaches is infeasible there, and Ipopt takes
+#: long to say so).
+NEIGHBOUR_MAX_ITER = 25
+
+
+class FrontQuantity(Protocol):
+    """A quantity traded against the band force: rows of the tuning problem limited by ε.
+
+    ``name`` is its name in CSV/JSON (e.g. ``N_MV_rms``), ``label`` the axis label with its unit.
+    The front minimises the force subject to quantity ≤ ε (a quantity that is better when larger,
+    such as a critical speed, is passed negated).
+    """
+
+    name: str
+    label: str
+
+    def tuning_problem(self, problem: TuningProblem) -> TuningProblem:
+        """The tuning problem with this quantity's rows switched on."""
+        ...
+
+    def limited(self, parts: PeakProblem, eps: float | None) -> PeakProblem:
+        """The problem with quantity ≤ ``eps``; None: without the quantity's rows."""
+        ...
+
+    def minimised(self, parts: PeakProblem) -> PeakProblem:
+        """The problem minimising the quantity (no band objective)."""
+        ...
+
+    def value(self, parts: PeakProblem, x: np.ndarray) -> float:
+        """The quantity of the scaled design ``x`` from the problem's own rows (numpy path)."""
+        ...
+
+    def verified(self, coach: CoachParams, problem: TuningProblem) -> float:
+        """The quantity of a coach by an independent computation."""
+        ...
+
+
+@dataclass(frozen=True)
+class RideQuantity:
+    """The ride index of the random-track ride rows (:mod:`axleopt.tune.ride`): N_MV from the
+    weighted RMS (``index`` "nmv"; EN 12299, a_X = 0) on ``problem.ride_track`` at
+    ``problem.comfort_speeds``, the worst over floor points, speeds and load cases [-]."""
+
+    index: str = "nmv"
+    name: str = "N_MV_rms"
+    label: str = "worst N_MV from the weighted RMS (EN 12299) [-]"
+
+    def __post_init__(self) -> None:
+        if self.index != "nmv":
+            raise InputError("index", self.index, "the ride front supports nmv")
+
+    def tuning_problem(self, problem: TuningProblem) -> TuningProblem:
+        # rows normalised by the index 1.0; each ε sets its own limit (with_index_limit)
+        return replace(problem, ride=True, ride_index=self.index, ride_limit=1.0)
+
+    def limited(self, parts: PeakProblem, eps: float | None) -> PeakProblem:
+        ms = [] if eps is None else [with_index_limit(c, eps) for c in parts.mean_square]
+        return PeakProblem(parts.plants, parts.design, parts.sweeps, parts.extra, ms, parts.base)
+
+    def minimised(self, parts: PeakProblem) -> PeakProblem:
+        sweeps = [sw for sw in parts.sweeps if not sw.is_objective]
+        return PeakProblem(parts.plants, parts.design, sweeps, parts.extra,
+                           [as_objective(c) for c in parts.mean_square], parts.base)  # fmt: skip
+
+    def value(self, parts: PeakProblem, x: np.ndarray) -> float:
+        chk = check_design(parts, x)
+        return max(
+            float(c.index_values(r).max()) for c, r in zip(parts.mean_square, chk.ms, strict=True)
+        )
+
+    def verified(self, coach: CoachParams, problem: TuningProblem) -> float:
+        from ..comfort import ride_indices
+        from ..spectra import spectrum_preset
+
+        sp = spectrum_preset(problem.ride_track)
+        return max(float(ride_indices(CoachModel(coach, load).nominal, sp, problem.comfort_speeds,
+                                      p95=False).N_MV_rms.max()) for load in problem.loads)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class FrontPoint:
+    """One solve of the front, verified.
+
+    Attributes
+    ----------
+    role : str
+        ``force optimum``, ``quantity optimum`` or ``epsilon``.
+    epsilon : float
+        The limit of the quantity (nan for the two optima) [-].
+    force : float
+        Verified worst dynamic force ratio in the band, F/F_st (fine grids, numpy) [-].
+    quantity : float
+        The quantity by its independent computation [-].
+    quantity_rows : float
+        The quantity from the NLP's rows (numpy, the rows' own grid) [-].
+    feasible : bool
+        The solve converged, its verified constraints hold and quantity ≤ ε within
+        :data:`~axleopt.tune.verify.MET_TOLERANCE`.
+    x : ndarray
+        Scaled design [-]; ``values`` the totals [N/m, N·s/m].
+    iterations : int
+    wall_time_s : float
+        [s].
+    message : str
+    """
+
+    role: str
+    epsilon: float
+    force: float
+    quantity: float
+    quantity_rows: float
+    feasible: bool
+    x: np.ndarray
+    values: dict[str, float]
+    iterations: int
+    wall_time_s: float
+    message: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "role": self.role, "epsilon": json_number(self.epsilon), "force": json_number(self.force),
+            "quantity": json_number(self.quantity), "quantity_rows": json_number(self.quantity_rows),
+            "feasible": self.feasible, "x": self.x.tolist(),
+            "values": {k: json_number(v) for k, v in self.values.items()},
+            "iterations": self.iterations, "wall_time_s": self.wall_time_s, "message": self.message,
+        }  # fmt: skip
+
+
+@dataclass
+class ParetoFront:
+    """The verified front and its context.
+
+    Attributes
+    ----------
+    quantity, label : str
+        Name and axis label of the traded quantity.
+    band : (float, float)
+        Speed band of the force [m/s]; ``band_step`` its optimiser grid step, verified on a grid
+        ``verify_factor`` times finer [m/s].
+    points : list of FrontPoint
+        The ε-points, from the force end (largest ε) to the quantity end.
+    force_optimum, quantity_optimum : FrontPoint
+        The single-objective optima.
+    knee : int or None
+        Index into :attr:`points` of the knee (module notes).
+    others : dict
+        Coaches on the same axes (e.g. ``reference``, ``default tuned``) -> (force, quantity).
+    timings : dict
+        [s].
+    """
+
+    quantity: str
+    label: str
+    band: tuple[float, float]
+    band_step: float
+    verify_factor: int
+    points: list[FrontPoint]
+    force_optimum: FrontPoint
+    quantity_optimum: FrontPoint
+    knee: int | None
+    others: dict[str, tuple[float, float]] = field(default_factory=dict)
+    timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def front(self) -> list[FrontPoint]:
+        """The feasible ε-points, in order of ε (decreasing)."""
+        return [p for p in self.points if p.feasible]
+
+    @property
+    def success(self) -> bool:
+        """Both optima and at least :data:`MIN_POINTS` ε-points are verified."""
+        return self.force_optimum.feasible and self.quantity_optimum.feasible and len(
+            self.front) >= MIN_POINTS  # fmt: skip
+
+    CSV_COLUMNS = ("role", "epsilon", "force_ratio", "quantity", "quantity_rows", "feasible",
+                   "knee", "iterations", "wall_time_s", "message")  # fmt: skip
+
+    def rows(self) -> list[tuple[Any, ...]]:
+        """One row per solve (:attr:`CSV_COLUMNS` then the design totals)."""
+        knee = self.points[self.knee] if self.knee is not None else None
+        return [(p.role, p.epsilon, p.force, p.quantity, p.quantity_rows, p.feasible, p is knee,
+                 p.iterations, p.wall_time_s, p.message, *p.values.values())
+                for p in [self.force_optimum, *self.points, self.quantity_optimum]]  # fmt: skip
+
+    def header(self) -> list[str]:
+        names = list(self.force_optimum.values)
+        return [c if c != "quantity" else self.quantity for c in self.CSV_COLUMNS] + names
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "quantity": self.quantity, "label": self.label, "band_m_s": list(self.band),
+            "band_step_m_s": self.band_step, "verify_step_m_s": self.band_step / self.verify_factor,
+            "force_definition": "worst dynamic axle-force ratio F/F_st in the band, both loads",
+            "force_optimum": self.force_optimum.to_dict(),
+            "quantity_optimum": self.quantity_optimum.to_dict(),
+            "points": [p.to_dict() for p in self.points], "knee": self.knee,
+            "knee_definition": "feasible point farthest from the chord between the end points, "
+                               "force and quantity scaled by their ranges",
+            "others": {k: {"force": json_number(f), self.quantity: json_number(q)}
+                       for k, (f, q) in self.others.items()},
+            "success": self.success, "timings_s": self.timings,
+        }  # fmt: skip
+
+    def plot(self) -> Any:
+        """Two panels: the front with the other coaches, and the front alone (points numbered in
+        order of ε, the knee and the optima marked); the figure."""
+        import matplotlib.pyplot as plt
+
+        fig, axes = plt.subplots(1, 2, figsize=(12, 5), constrained_layout=True)
+        fr = self.front
+        for ax in axes:
+            ax.plot([p.quantity for p in fr], [p.force for p in fr], "o-", color="C0",
+                    label=f"front ({len(fr)} verified points)")  # fmt: skip
+            for p, mk, lab in ((self.force_optimum, "s", "force optimum"),
+                               (self.quantity_optimum, "D", f"{self.quantity} optimum")):  # fmt: skip
+                if p.feasible:
+                    ax.plot(p.quantity, p.force, mk, ms=11, mfc="none", color="C0", label=lab)
+            if self.knee is not None:
+                k = self.points[self.knee]
+                ax.plot(k.quantity, k.force, "*", ms=16, color="C3", label="knee")
+            ax.set_xlabel(self.label)
+            ax.set_ylabel(
+                f"worst dynamic force ratio F/F_st, {self.band[0]:g}-{self.band[1]:g} m/s [-]"
+            )
+            ax.grid(True, alpha=0.3)
+        for j, (name, (f, q)) in enumerate(self.others.items()):
+            if math.isfinite(f) and math.isfinite(q):
+                axes[0].plot(q, f, "^", ms=9, color=f"C{j + 1}", label=name)
+        for i, p in enumerate(self.points):
+            if p.feasible:
+                axes[1].annotate(str(i + 1), (p.quantity, p.force), textcoords="offset points",
+                                 xytext=(4, 4 + 6 * (i % 3)), fontsize=7)  # fmt: skip
+        axes[0].set_title("trade-off front and the other coaches")
+        axes[1].set_title("the front (points numbered from the force end)")
+        for ax in axes:
+            ax.legend(fontsize=8)
+        return fig
+
+
+def check_points(n_points: int) -> None:
+    """Raise :class:`~axleopt.errors.InputError` unless ``n_points`` is an integer ≥ :data:`MIN_POINTS`."""
+    if not (
+        isinstance(n_points, int) and not isinstance(n_points, bool) and n_points >= MIN_POINTS
+    ):
+        raise InputError("n_points", n_points, f"must be an integer >= {MIN_POINTS}")
+
+
+def _distinct(xs: Sequence[np.ndarray], rel: float = 1e-4) -> list[np.ndarray]:
+    """The designs of ``xs`` that differ from every earlier one by more than ``rel``."""
+    out: list[np.ndarray] = []
+    for x in xs:
+        if all(np.max(np.abs(x - y) / np.maximum(np.abs(y), 1e-3)) > rel for y in out):
+            out.append(np.asarray(x, float))
+    return out
+
+
+def knee_index(points: Sequence[FrontPoint]) -> int | None:
+    """Index (into ``points``) of the feasible point farthest from the chord between the first and
+    last feasible points, force and quantity scaled by their ranges; None with fewer than three
+    feasible points or no range."""
+    idx = [i for i, p in enumerate(points) if p.feasible]
+    if len(idx) < 3:
+        return None
+    q = np.array([points[i].quantity for i in idx])
+    f = np.array([points[i].force for i in idx])
+    if np.ptp(q) <= 0 or np.ptp(f) <= 0:
+        return None
+    q, f = (q - q.min()) / np.ptp(q), (f - f.min()) / np.ptp(f)
+    d = np.array([q[-1] - q[0], f[-1] - f[0]])
+    dist = np.abs(d[0] * (f - f[0]) - d[1] * (q - q[0])) / np.hypot(*d)
+    if dist.max() <= KNEE_MIN_DISTANCE:  # every point on the chord (e.g. two designs only)
+        return None
+    return idx[int(np.argmax(dist))]
+
+
+def pareto_front(
+    coach: CoachParams,
+    problem: TuningProblem | None = None,
+    options: SolverOptions | None = None,
+    n_points: int = 15,
+    quantity: FrontQuantity | None = None,
+    others: dict[str, CoachParams] | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> ParetoFront:
+    """The verified front of the worst band force ratio against ``quantity`` (module notes).
+
+    Parameters
+    ----------
+    coach : CoachParams
+    problem : TuningProblem, optional
+        The tuning problem (its ride settings are replaced by the quantity's rows).
+    options : SolverOptions, optional
+        ``starts`` starting points of the force optimum.
+    n_points : int
+        ε-points, ≥ :data:`MIN_POINTS` (both optima are solved in addition).
+    quantity : FrontQuantity, optional
+        Default :class:`RideQuantity` (N_MV).
+    others : dict, optional
+        Name -> coach to place on the same axes (its band peak and quantity, verified).
+    progress : callable, optional
+    """
+    check_points(n_points)
+    options = options or SolverOptions()
+    quantity = quantity or RideQuantity()
+    say = progress or (lambda s: None)
+    tp = quantity.tuning_problem(problem or TuningProblem())
+    options.check(tp)
+    t0 = time.perf_counter()
+    parts = build_problem(coach, tp)
+    starts = coach_start_points(parts.design, options.starts)
+    ev = _Evaluator(coach, tp, parts, quantity)
+    say(f"front: force optimum ({quantity.name} free), {len(starts)} start(s)")
+    f_res = solve_peak_problem(quantity.limited(parts, None), starts, options, say)
+    force_opt = ev.point("force optimum", math.nan, f_res)
+    # the quantity optimum from every local optimum the force's starts reached (best first)
+    local = _distinct([force_opt.x] + [s.x for s in sorted(f_res.starts, key=lambda s: s.verified_objective)
+                                        if s.success])[:2]  # fmt: skip
+    q_starts = local if len(local) > 1 else _distinct(local + [starts[0]])
+    say(f"front: {quantity.name} optimum (no band objective), {len(q_starts)} start(s)")
+    q_res = solve_peak_problem(quantity.minimised(parts), q_starts, options, say)
+    q_opt = ev.point("quantity optimum", math.nan, q_res)
+    t_ends = time.perf_counter() - t0
+    points: list[FrontPoint] = []
+    results: list[PeakResult] = []
+    if force_opt.feasible and q_opt.feasible:
+        hi, lo = force_opt.quantity_rows, q_opt.quantity_rows
+        session = Session()
+        x = force_opt.x
+        near = replace(options, ipopt_options=options.ipopt_options
+                       + (("ipopt.max_iter", NEIGHBOUR_MAX_ITER),))  # fmt: skip
+        for k, eps in enumerate(np.linspace(hi, lo, n_points)):
+            say(f"front: point {k + 1}/{n_points}, {quantity.name} <= {eps:.5g}")
+            res = ev.solve(float(eps), [x], near, session, say)
+            if not res.success:  # the quantity optimum is feasible for every eps >= lo
+                say("front: retried from the quantity optimum")
+                res = ev.solve(float(eps), [q_opt.x], options, Session(), say)
+            results.append(res)
+            points.append(ev.point("epsilon", float(eps), res))
+            if res.success:
+                x = res.x
+        _monotone(ev, points, options, say)
+    knee = knee_index(points)
+    other_pts = {name: ev.coach_point(c) for name, c in (others or {}).items()}
+    timings = {"ends_s": t_ends, "total_s": time.perf_counter() - t0}
+    return ParetoFront(quantity.name, quantity.label, tp.band, tp.band_step, tp.verify_factor,
+                       points, force_opt, q_opt, knee, other_pts, timings)  # fmt: skip
+
+
+class _Evaluator:
+    """Solves and verifies the front's points."""
+
+    def __init__(self, coach: CoachParams, tp: TuningProblem, parts: PeakProblem,
+                 quantity: FrontQuantity) -> None:  # fmt: skip
+        self.coach, self.tp, self.parts, self.q = coach, tp, parts, quantity
+
+    def solve(self, eps: float, starts: list[np.ndarray], options: SolverOptions,
+              session: Session, say: Callable[[str], None]) -> PeakResult:  # fmt: skip
+        return solve_peak_problem(self.q.limited(self.parts, eps), starts, options, say, session)
+
+    def point(self, role: str, eps: float, res: PeakResult) -> FrontPoint:
+        design = self.parts.design
+        values = design.values(res.x)
+        q_rows = self.q.value(self.parts, res.x)
+        if not res.success:
+            return FrontPoint(role, eps, math.nan, math.nan, q_rows, False, res.x, values,
+                              res.iterations, res.timings.get("total_s", 0.0), res.message)  # fmt: skip
+        tuned = self.coach.replace(**values)
+        q = self.q.verified(tuned, self.tp)
+        force = band_peaks(tuned, self.tp).worst_band_ratio
+        ok = math.isnan(eps) or q <= eps * (1 + MET_TOLERANCE)
+        msg = "" if ok else f"verified {self.q.name} {q:.5g} above its limit {eps:.5g}"
+        return FrontPoint(role, eps, force, q, q_rows, ok, res.x, values, res.iterations,
+                          res.timings.get("total_s", 0.0), msg)  # fmt: skip
+
+    def coach_point(self, coach: CoachParams) -> tuple[float, float]:
+        return band_peaks(coach, self.tp).worst_band_ratio, self.q.verified(coach, self.tp)
+
+
+def _monotone(ev: _Evaluator, points: list[FrontPoint], options: SolverOptions,
+              say: Callable[[str], None]) -> None:  # fmt: skip
+    """Backward pass: a looser point with more force than its tighter neighbour is re-solved from
+    the neighbour's design (feasible for it) and replaced when that is better."""
+    for k in range(len(points) - 2, -1, -1):
+        loose, tight = points[k], points[k + 1]
+        if not tight.feasible or (
+            loose.feasible and loose.force <= tight.force * (1 + MET_TOLERANCE)
+        ):
+            continue
+        say(f"front: point {k + 1} re-solved from point {k + 2} (monotonicity)")
+        res = ev.solve(loose.epsilon, [tight.x], options, Session(), say)
+        cand = ev.point("epsilon", loose.epsilon, res)
+        if cand.feasible and (not loose.feasible or cand.force < loose.force):
+            points[k] = cand
+
+
+# ----------------------------------------------------------------------------- outputs
+#: ``generator`` of the output folder of ``axleopt pareto``.
+GENERATOR = "axleopt pareto"
+
+
+def front_section(front: ParetoFront) -> Any:
+    """The front as a section of the comparison page (:class:`axleopt.compare.PageSection`)."""
+    from ..compare import PageSection
+
+    bad = [p for p in front.points if not p.feasible]
+    knee = front.points[front.knee] if front.knee is not None else None
+    text = (
+        f"Worst dynamic force ratio in {front.band[0]:g}-{front.band[1]:g} m/s (both loads, grid "
+        f"{front.band_step / front.verify_factor:g} m/s) against {front.quantity} by "
+        f"ε-constraint: min force s.t. {front.quantity} ≤ ε for {len(front.points)} values of ε "
+        f"between the two single-objective optima, each solved from its neighbour and verified "
+        f"({front.quantity} by comfort.ride_indices on its own grid). {len(front.front)} points "
+        f"verified" + (f", {len(bad)} not (listed, not drawn)" if bad else "") + ". Knee: the "
+        "point farthest from the chord between the end points, both axes scaled by their ranges"
+        + (f" ({front.quantity} {knee.quantity:.4g}, force {knee.force:.4g})." if knee else
+           ": none (the verified points lie on the chord).")
+    )  # fmt: skip
+    header = ("role", "epsilon", "force_ratio", front.quantity, "verified", "knee")
+    rows = [(r[0], r[1], r[2], r[3], r[5], r[6]) for r in front.rows()]
+    rows += [(name, float("nan"), f, q, True, False) for name, (f, q) in front.others.items()]
+    return PageSection("front", f"Trade-off front: band force against {front.quantity}", text,
+                       header, rows, (("front", "trade-off front", front.plot),),
+                       front.to_dict())  # fmt: skip
+
+
+def write_front(front: ParetoFront, folder: str | Path) -> list[str]:
+    """Write ``front.csv``, ``front.json`` and ``front.png``/``.svg`` into an existing folder;
+    the files written."""
+    import json
+
+    import matplotlib.pyplot as plt
+
+    from ..io import atomic_write_text, save_figure, write_csv
+
+    folder = Path(folder)
+    write_csv(folder / "front.csv", front.header(), front.rows())
+    atomic_write_text(folder / "front.json", json.dumps(front.to_dict(), indent=1))
+    fig = front.plot()
+    for ext in ("png", "svg"):
+        save_figure(fig, folder / f"front.{ext}", dpi=110)
+    plt.close(fig)
+    return ["front.csv", "front.json", "front.png", "front.svg"]
