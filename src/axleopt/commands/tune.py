@@ -35,6 +35,7 @@ FLAGS: dict[str, str] = {
     "comfort_speeds": "--ride-speeds", "ride_limit": "--ride-limit", "offband_limit": "--offband",
     "offband_window": "--offband-window", "static_deflection": "--static-tol",
     "starts": "--starts", "formulation": "--formulation", "out": "--out",
+    "loads": "--robust-loads", "tolerances": "--tolerances",
 }  # fmt: skip
 
 
@@ -167,6 +168,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-iter", type=int, default=None,
                         help=f"Ipopt max_iter (default {IPOPT_DEFAULTS['ipopt.max_iter']})")  # fmt: skip
     parser.add_argument("--no-compare", action="store_true", help="skip the comparison report")
+    from ..tune.robust import ScenarioSet, tolerances_text
+
+    g = parser.add_argument_group("robust tuning (docs/tuning.md)")
+    g.add_argument("--robust", action="store_true",
+                   help="objective and constraints over load cases and tolerance corners; the "
+                   "comparison adds the nominal design and both designs' tolerance spread")  # fmt: skip
+    g.add_argument("--robust-loads", default=",".join(ScenarioSet.loads), metavar="L1,L2,...",
+                   help="load cases of --robust (empty, full or fractions; default %(default)s)")  # fmt: skip
+    g.add_argument("--tolerances", default=tolerances_text(),
+                   metavar="GROUP=REL,...",
+                   help="relative tolerances of --robust: primary and secondary springs, dampers "
+                   "(default %(default)s)")  # fmt: skip
     add_out_argument(parser, "out/tune", "output")
 
 
@@ -198,14 +211,17 @@ def problem_from_args(args: argparse.Namespace) -> tuple[TuningProblem, SolverOp
 def run(args: argparse.Namespace) -> int:
     from ..errors import ConvergenceError
     from ..tune.outputs import check_out, tune, write_outputs
+    from ..tune.robust import nominal_and_spread, scenario_set
 
     t0 = time.perf_counter()
     coach = coach_from_args(args)
     problem, options = problem_from_args(args)
+    scenarios = scenario_set(args.robust_loads, args.tolerances) if args.robust else None
     check_out(args.out)
-    res = tune(coach, problem, options, progress=print_progress)
+    res = tune(coach, problem, options, progress=print_progress, scenarios=scenarios)
+    extra, sections = () if args.no_compare else nominal_and_spread(res, options, print_progress)
     summary = write_outputs(res, args.out, comparison=not args.no_compare, started=t0,
-                            progress=print_progress)  # fmt: skip
+                            progress=print_progress, extra_coaches=extra, sections=sections)  # fmt: skip
     if not res.success:
         raise ConvergenceError(
             f"{summary['message']} (summary in {args.out / 'summary.json'}; no tuned.toml written)"

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -23,6 +23,7 @@ from ..results import json_number
 from .coach import build_problem, coach_start_points
 from .multistart import PeakResult, solve_peak_problem
 from .problem import SolverOptions, TuningProblem
+from .robust import ScenarioSet, robust_problem
 from .verify import CoachPeaks, ConstraintChecks, band_peaks, check_constraints
 
 #: ``generator`` of the output folder's manifest.
@@ -58,6 +59,8 @@ class TuningResult:
     timings : dict
         [s].
     message : str
+    scenarios : ScenarioSet or None
+        The scenarios of a robust tuning (:mod:`axleopt.tune.robust`); None: nominal.
     """
 
     success: bool
@@ -71,6 +74,7 @@ class TuningResult:
     constraints: ConstraintChecks | None
     timings: dict[str, float]
     message: str = ""
+    scenarios: ScenarioSet | None = None
 
     @property
     def reduction(self) -> float:
@@ -135,6 +139,7 @@ class TuningResult:
             "grid_points": {sw.name: int(sw.speeds.size) for sw in pk.sweeps},
             "problem": self.problem.to_dict(),
             "solver": self.options.to_dict(),
+            "robust": self.scenarios.to_dict() if self.scenarios is not None else None,
         }
 
 
@@ -143,8 +148,10 @@ def tune(
     problem: TuningProblem | None = None,
     options: SolverOptions | None = None,
     progress: Callable[[str], None] | None = None,
+    scenarios: ScenarioSet | None = None,
 ) -> TuningResult:
-    """Tune the coach's suspension (see ``docs/tuning.md``).
+    """Tune the coach's suspension (see ``docs/tuning.md``); with ``scenarios`` robustly, over
+    their load cases and tolerance corners (:func:`axleopt.tune.robust.robust_problem`).
 
     Returns a :class:`TuningResult` whether or not Ipopt converged (``success`` tells); the caller
     decides to raise :class:`~axleopt.errors.ConvergenceError` (the CLI does).
@@ -154,7 +161,10 @@ def tune(
     options.check(problem)
     say = progress or (lambda s: None)
     t0 = time.perf_counter()
-    parts = build_problem(coach, problem)
+    if scenarios is None:
+        parts = build_problem(coach, problem)
+    else:
+        parts = robust_problem(coach, problem, scenarios)
     design = parts.design
     setup = time.perf_counter() - t0
     pts = coach_start_points(design, options.starts)
@@ -169,14 +179,15 @@ def tune(
         baseline_peaks["as_given"] = band_peaks(coach, problem)
     tuned, constraints, tuned_peaks = None, None, None
     if pk.success:
-        tuned = coach.replace(name=f"{coach.name} tuned", **design.values(pk.x))
+        suffix = " tuned" if scenarios is None else " tuned (robust)"
+        tuned = coach.replace(name=f"{coach.name}{suffix}", **design.values(pk.x))
         constraints = check_constraints(tuned, coach, problem)
         tuned_peaks = band_peaks(tuned, problem)
     timings["total_s"] = time.perf_counter() - t0
     ok = pk.success and constraints is not None and constraints.all_met
     msg = pk.message if not pk.success else ("" if ok else "verified constraints not met")
     return TuningResult(ok, problem, options, coach, tuned if ok else None, pk, baseline_peaks,
-                        tuned_peaks, constraints, timings, msg)  # fmt: skip
+                        tuned_peaks, constraints, timings, msg, scenarios)  # fmt: skip
 
 
 def _legacy_folder(folder: Path) -> bool:
@@ -200,6 +211,8 @@ def write_outputs(
     analysis: bool = True,
     started: float | None = None,
     progress: Callable[[str], None] | None = None,
+    extra_coaches: Sequence[CoachParams] = (),
+    sections: Sequence[Any] = (),
 ) -> dict[str, Any]:
     """Write the output folder of a tuning run (see the module notes); returns ``summary.json``.
 
@@ -217,6 +230,10 @@ def write_outputs(
     started : float, optional
         ``time.perf_counter()`` at the start of the run: records ``timings_s.run_total_s``.
     progress : callable, optional
+    extra_coaches : sequence of CoachParams
+        Further coaches of the comparison (e.g. the nominal design beside a robust one).
+    sections : sequence of axleopt.compare.PageSection
+        Further sections of the comparison page (e.g. the front, the tolerance spread).
     """
     say = progress or (lambda s: None)
     summary = result.to_dict()
@@ -228,9 +245,11 @@ def write_outputs(
 
             coach, problem = result.coach, result.problem
             say("comparing the tuned coach with the undamped coach and with the reference dampers")
-            cmp = compare([coach.without_damping(), coach.with_reference_dampers(), result.tuned],
+            cmp = compare([coach.without_damping(), coach.with_reference_dampers(), result.tuned,
+                           *extra_coaches],
                           tmp / "compare", band=problem.band, speeds=speeds, analysis=analysis,
-                          comfort_track=problem.ride_track if problem.random_ride else None)  # fmt: skip
+                          comfort_track=problem.ride_track if problem.random_ride else None,
+                          sections=sections)  # fmt: skip
             summary["comparison"] = {"folder": "compare", "peaks": [p.to_dict() for p in cmp.peaks],
                                      "static_deflection_m": cmp.static_deflection_m}  # fmt: skip
         if started is not None:

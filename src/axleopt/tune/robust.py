@@ -78,6 +78,21 @@ DEFAULT_TOLERANCES: tuple[ToleranceGroup, ...] = (
 )
 
 
+#: Short names of the default tolerance groups (the command line's ``--tolerances``).
+TOLERANCE_KEYS: dict[str, str] = {"primary": "primary springs", "secondary": "secondary springs",
+                                  "dampers": "dampers"}  # fmt: skip
+
+
+def tolerances(relative: dict[str, float]) -> tuple[ToleranceGroup, ...]:
+    """The default groups with other relative tolerances: ``{"primary": 0.1, "dampers": 0.2}``
+    (keys of :data:`TOLERANCE_KEYS`; groups not named keep their default)."""
+    for k in relative:
+        if k not in TOLERANCE_KEYS:
+            raise InputError("tolerances", k, "must be one of " + ", ".join(TOLERANCE_KEYS))
+    byname = {TOLERANCE_KEYS[k]: float(v) for k, v in relative.items()}
+    return tuple(replace(g, relative=byname.get(g.name, g.relative)) for g in DEFAULT_TOLERANCES)
+
+
 @dataclass(frozen=True)
 class ScenarioSet:
     """The scenarios of a robust tuning: every load case with the nominal design and every corner
@@ -99,7 +114,10 @@ class ScenarioSet:
         if not self.loads:
             raise InputError("loads", self.loads, "at least one load case")
         for ld in self.loads:
-            load_fraction(ld)
+            try:
+                load_fraction(ld)
+            except InputError as e:
+                raise InputError("loads", ld, e.rule) from None
         if len(set(self.loads)) != len(self.loads):
             raise InputError("loads", ",".join(self.loads), "load cases must be distinct")
         if len({g.name for g in self.tolerances}) != len(self.tolerances):
@@ -260,3 +278,49 @@ def tolerance_spread(
                 i = int(np.argmax(r))
                 rows.append(SpreadRow(name, load, cname, float(r[i]), float(speeds[i])))
     return ToleranceSpread(rows, problem.band, problem.band_step / problem.verify_factor, scenarios)
+
+
+def tolerances_text(groups: tuple[ToleranceGroup, ...] = DEFAULT_TOLERANCES) -> str:
+    """``primary=0.1,secondary=0.1,dampers=0.15`` of default-named groups (see
+    :func:`scenario_set`)."""
+    key = {v: k for k, v in TOLERANCE_KEYS.items()}
+    return ",".join(f"{key[g.name]}={g.relative:g}" for g in groups)
+
+
+def scenario_set(loads: str, tolerances_text: str) -> ScenarioSet:
+    """A :class:`ScenarioSet` from ``"empty,0.5,full"`` and ``"primary=0.1,dampers=0.15"``
+    (the command line's ``--robust-loads`` and ``--tolerances``; errors name ``loads`` and
+    ``tolerances``)."""
+    rel = {}
+    for item in tolerances_text.split(","):
+        key, sep, val = item.partition("=")
+        try:
+            if not sep:
+                raise ValueError
+            rel[key.strip()] = float(val)
+        except ValueError:
+            raise InputError("tolerances", item, "must be GROUP=REL, e.g. dampers=0.15") from None
+    return ScenarioSet(tuple(v.strip() for v in loads.split(",") if v.strip()), tolerances(rel))
+
+
+def nominal_and_spread(
+    result: Any, options: Any, progress: Any = None
+) -> tuple[tuple[CoachParams, ...], tuple[Any, ...]]:
+    """For a successful robust :class:`~axleopt.tune.outputs.TuningResult`: the nominal tuning of
+    the same problem and both designs' tolerance spread, as the extra coach and the page section of
+    its comparison (empty for a nominal or failed run, or when the nominal tuning fails)."""
+    from .outputs import tune
+
+    say = progress or (lambda s: None)
+    if result.scenarios is None or not result.success:
+        return (), ()
+    say("robust: the nominal tuning, for the tolerance spread")
+    nominal = tune(result.coach, result.problem, options, progress)
+    if not nominal.success:
+        say(f"robust: the nominal tuning failed ({nominal.message}); no tolerance spread")
+        return (), ()
+    spread = tolerance_spread({nominal.tuned.name: nominal.tuned, result.tuned.name: result.tuned},
+                              result.problem, result.scenarios)  # fmt: skip
+    for d, nom, lo, hi, _ in spread.summary():
+        say(f"tolerance spread of {d}: nominal {nom:.4f}, scenarios {lo:.4f}-{hi:.4f}")
+    return (nominal.tuned,), (spread.section(),)
