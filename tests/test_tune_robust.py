@@ -87,7 +87,8 @@ def _pair(problem: TuningProblem, sc: ScenarioSet):
     design = problem.design(coach)
     coaches = {"nominal": coach.replace(**design.values(nom.x)),
                "robust": coach.replace(**design.values(rob.x))}  # fmt: skip
-    return robust, nom, rob, {s[0]: s for s in tolerance_spread(coaches, problem, sc).summary()}
+    spread = tolerance_spread(coaches, problem, sc, coach)
+    return robust, nom, rob, {s[0]: s for s in spread.summary()}
 
 
 #: Dampers ±30 %: one tolerance group, two corners.
@@ -114,6 +115,8 @@ def test_robust_design_meets_the_constraints_in_every_scenario():
     robust, nom, rob, summary = _pair(SMALL, DAMPERS)
     assert check_design(robust, nom.x).violation > 0.01
     assert check_design(robust, rob.x).violation <= 1e-3
+    assert not summary["nominal"][6] and summary["nominal"][5] > 0.01
+    assert summary["robust"][6]
     assert summary["robust"][3] == pytest.approx(rob.verified_objective, rel=2e-3)
 
 

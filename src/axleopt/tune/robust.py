@@ -41,6 +41,7 @@ from ..results import json_number
 from .coach import build_problem
 from .problem import TuningProblem
 from .spec import PeakProblem, Plant
+from .verify import MET_TOLERANCE
 
 
 @dataclass(frozen=True)
@@ -197,31 +198,38 @@ class SpreadRow:
 
 @dataclass(frozen=True)
 class ToleranceSpread:
-    """The band force of designs over the scenarios of a :class:`ScenarioSet`.
+    """The band force of designs over the scenarios of a :class:`ScenarioSet`, and whether each
+    design meets the problem's constraints in every scenario.
 
-    ``rows`` one per design and scenario; :meth:`summary` the nominal, best and worst value per
-    design; ``band_step`` the grid step [m/s]."""
+    ``rows`` one per design and scenario; ``excess`` per design the largest relative constraint
+    excess over all scenarios (≤ 0: all met) and where; :meth:`summary` the nominal, best and worst
+    band force per design; ``band_step`` the grid step [m/s]."""
 
     rows: list[SpreadRow]
     band: tuple[float, float]
     band_step: float
     scenarios: ScenarioSet
+    excess: dict[str, tuple[float, str]]
 
-    def summary(self) -> list[tuple[str, float, float, float, float]]:
-        """(design, nominal worst over loads, min, max, max − min) of the band force [-]."""
+    def summary(self) -> list[tuple[str, float, float, float, float, float, bool]]:
+        """(design, nominal worst over loads, min, max, max − min of the band force [-], the
+        largest constraint excess over the scenarios [-], all constraints met)."""
         out = []
         for d in dict.fromkeys(r.design for r in self.rows):
             v = [r.force for r in self.rows if r.design == d]
             nom = max(r.force for r in self.rows if r.design == d and r.scenario == "nominal")
-            out.append((d, nom, min(v), max(v), max(v) - min(v)))
+            ex = self.excess[d][0]
+            out.append((d, nom, min(v), max(v), max(v) - min(v), max(ex, 0.0), ex <= MET_TOLERANCE))
         return out
 
     def to_dict(self) -> dict[str, Any]:
         return {"band_m_s": list(self.band), "band_step_m_s": self.band_step,
                 "scenarios": self.scenarios.to_dict(),
-                "summary": [dict(zip(("design", "nominal", "min", "max", "spread"),
-                                     (s[0], *map(json_number, s[1:])), strict=True))
+                "summary": [dict(zip(("design", "nominal", "min", "max", "spread",
+                                      "max_constraint_excess", "constraints_met"),
+                                     (s[0], *map(json_number, s[1:6]), s[6]), strict=True))
                             for s in self.summary()],
+                "worst_constraint": {d: w for d, (_, w) in self.excess.items()},
                 "rows": [{"design": r.design, "load": r.load, "scenario": r.scenario,
                           "force_ratio": json_number(r.force), "speed_m_s": r.speed_m_s}
                          for r in self.rows]}  # fmt: skip
@@ -252,18 +260,39 @@ class ToleranceSpread:
         text = (f"Worst dynamic force ratio in {self.band[0]:g}-{self.band[1]:g} m/s (grid "
                 f"{self.band_step:g} m/s) of each design in every scenario: load cases "
                 f"{', '.join(self.scenarios.loads)}, each nominal and at the "
-                f"{len(self.scenarios.corners())} corners of the tolerance box ({tol}).")  # fmt: skip
-        header = ("design", "nominal_force_ratio", "min_force_ratio", "max_force_ratio", "spread")
+                f"{len(self.scenarios.corners())} corners of the tolerance box ({tol}), and the "
+                f"largest relative excess over a constraint limit (off-band forces, ride) in any "
+                f"scenario: a design that does not meet its constraints there buys its lower "
+                f"force with them.")  # fmt: skip
+        header = ("design", "nominal_force_ratio", "min_force_ratio", "max_force_ratio", "spread",
+                  "max_constraint_excess", "constraints_met")  # fmt: skip
         return PageSection("tolerance_spread", "Tolerance spread of the band force", text, header,
                            self.summary(), (("tolerance_spread", "band force per scenario", self.plot),),
                            self.to_dict())  # fmt: skip
 
 
 def tolerance_spread(
-    designs: dict[str, CoachParams], problem: TuningProblem, scenarios: ScenarioSet
+    designs: dict[str, CoachParams],
+    problem: TuningProblem,
+    scenarios: ScenarioSet,
+    coach: CoachParams | None = None,
 ) -> ToleranceSpread:
     """The worst band force ratio of every design in every scenario (numpy path, the problem's
-    verification grid in the band)."""
+    verification grid in the band), and each design's largest constraint excess over the
+    scenarios (the robust problem of ``coach``, the untuned coach whose baseline sets the limits,
+    default the first design, checked on its fine grids)."""
+    from .rows import check_design
+
+    base = coach if coach is not None else next(iter(designs.values()))
+    rp = robust_problem(base, problem, scenarios)
+    excess = {}
+    for name, c in designs.items():
+        x = np.array([getattr(c, n) for n in rp.design.names]) / rp.design.nominal
+        chk = check_design(rp, x)
+        worst = max(((e.ratio, n) for n, e in chk.ver.sweeps.items() if e.ratio is not None),
+                    default=None)  # fmt: skip
+        where = "" if worst is None else f"{worst[1]} ({worst[0] * 100:.1f} % of its limit)"
+        excess[name] = (chk.violation, where)
     track = track_preset(problem.track)
     speeds = problem.band_speeds(fine=True)
     corners = [("nominal", {})] + scenarios.corners()
@@ -277,7 +306,8 @@ def tolerance_spread(
                 r = wc.max(axis=1) / model.static_axle_load
                 i = int(np.argmax(r))
                 rows.append(SpreadRow(name, load, cname, float(r[i]), float(speeds[i])))
-    return ToleranceSpread(rows, problem.band, problem.band_step / problem.verify_factor, scenarios)
+    return ToleranceSpread(rows, problem.band, problem.band_step / problem.verify_factor, scenarios,
+                           excess)  # fmt: skip
 
 
 def tolerances_text(groups: tuple[ToleranceGroup, ...] = DEFAULT_TOLERANCES) -> str:
@@ -320,7 +350,8 @@ def nominal_and_spread(
         say(f"robust: the nominal tuning failed ({nominal.message}); no tolerance spread")
         return (), ()
     spread = tolerance_spread({nominal.tuned.name: nominal.tuned, result.tuned.name: result.tuned},
-                              result.problem, result.scenarios)  # fmt: skip
-    for d, nom, lo, hi, _ in spread.summary():
-        say(f"tolerance spread of {d}: nominal {nom:.4f}, scenarios {lo:.4f}-{hi:.4f}")
+                              result.problem, result.scenarios, result.coach)  # fmt: skip
+    for d, nom, lo, hi, _, ex, ok in spread.summary():
+        say(f"tolerance spread of {d}: nominal {nom:.4f}, scenarios {lo:.4f}-{hi:.4f}, "
+            f"constraints {'met' if ok else f'exceeded by {ex * 100:.1f} %'}")  # fmt: skip
     return (nominal.tuned,), (spread.section(),)
