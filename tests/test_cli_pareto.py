@@ -39,7 +39,7 @@ def test_pareto_writes_the_verified_front(tmp_path, capsys):
         (["pareto", "--points", "2"], "--points"),
         (["pareto", "--vars", "k_z1,k_q9"], "--vars"),
         (["pareto", "--ride-speeds", "10,100"], "--ride-speeds"),
-        (["pareto", "--tuned", "/nonexistent/tuned.toml"], "tuned"),
+        (["pareto", "--tuned", "/nonexistent/tuned.toml"], "error: --tuned"),
         (["tune", "--robust", "--robust-loads", "empty,heavy"], "--robust-loads"),
         (["tune", "--robust", "--tolerances", "springs=0.1"], "--tolerances"),
         (["tune", "--robust", "--tolerances", "dampers=1.5"], "--tolerances dampers"),

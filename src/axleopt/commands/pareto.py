@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from ..compare import compare
-    from ..errors import ConvergenceError
+    from ..errors import ConvergenceError, InputError
     from ..io import check_output_folder, manifest_generator, output_folder
     from ..params import CoachParams
     from ..tune.outputs import tune
@@ -79,7 +79,12 @@ def run(args: argparse.Namespace) -> int:
         comfort_speeds=parse_speed_list(args.ride_speeds),
     )  # fmt: skip
     options = SolverOptions(starts=args.starts)
-    tuned = CoachParams.read_toml(Path(args.tuned)) if args.tuned else None
+    tuned = None
+    if args.tuned:
+        try:
+            tuned = CoachParams.read_toml(Path(args.tuned))
+        except InputError as e:
+            raise InputError("tuned", args.tuned, e.rule) from None
     check_output_folder(args.out, lambda f: manifest_generator(f) == GENERATOR,
                         f"an {GENERATOR} output")  # fmt: skip
     if tuned is None:
