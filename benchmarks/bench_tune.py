@@ -1,27 +1,30 @@
-"""Benchmark: Ipopt with exact derivatives (axleopt.tune) vs scipy SLSQP with finite differences.
+"""Benchmark: the tuning's exchange rows against all rows, against SciPy SLSQP with finite
+differences, and the front and robust tuning times.
 
-Both solve the same tuning problem: the default TuningProblem of the seed coach, on the same
-optimiser grids, from the same starting points. The starts are the nominal design (seed springs,
-reference dampers) and the stiff-primary start of the multi-start. Each is a single start without
-grid refinement.
+Everything runs side by side in one process, so that ratios are meaningful on a busy machine.
 
-SLSQP works on the reduced problem min t subject to
+1. The default problem (default TuningProblem of the seed coach, default SolverOptions: three
+   starts): Ipopt with the exchange rows (``rows="exchange"``, the default) against Ipopt with all
+   rows of the optimiser grids and grid refinement (``rows="all"``, the previous method),
+   ``--repeat`` times.
+2. The same starts, each alone: Ipopt (exchange) against SLSQP on the full problem (every row of
+   the optimiser grids: min t s.t. amplitude_j(x)/scale_j <= t for the objective items,
+   <= limit_j for the constraint items, the static-deflection band; every amplitude by the numpy
+   fast path, the gradients by 2-point finite differences, scipy's default). Both designs are
+   verified on the same fine grids.
+3. With ``--front``: the 15-point force/ride front (:func:`axleopt.tune.pareto.pareto_front`); with
+   ``--robust``: the robust tuning over 3 load cases x 8 tolerance corners (and the nominal).
 
-- amplitude_j(x)/scale_j <= t for the objective items,
-- amplitude_j(x)/scale_j <= limit_j for the constraint items,
-- the static-deflection band.
+Prints wall times, iterations, the verified objectives and feasibility, and the ratios.
 
-Every amplitude comes from the numpy fast path. The gradients are 2-point finite differences
-(scipy's default). Both designs are verified on the same fine grids.
-
-Prints wall times (Ipopt: NLP build + solve), iteration counts and the verified objectives.
-
-Run: ``PYTHONPATH=src python benchmarks/bench_tune.py`` (about a minute or two).
+Run: ``OPENBLAS_NUM_THREADS=1 PYTHONPATH=src python benchmarks/bench_tune.py [--front] [--robust]``
+(a few minutes).
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
 import time
 
 import numpy as np
@@ -34,8 +37,11 @@ from axleopt.tune import (
     build_problem,
     coach_start_points,
     solve_peak_problem,
+    tune,
     verify,
 )
+
+FEASIBLE = 1e-3
 
 
 def run_slsqp(coach, problem, parts, x0, maxiter):
@@ -61,14 +67,11 @@ def run_slsqp(coach, problem, parts, x0, maxiter):
                 (t - a).ravel() if sw.is_objective else (np.asarray(sw.limit)[None, :] - a).ravel()
             )
         k, _ = parts.totals(0, x)
-        r = (
-            coach.replace(
-                **dict(zip(STIFFNESS_NAMES, map(float, k), strict=True))
-            ).static_deflection()
-            / d0
-        )
+        r = coach.replace(
+            **dict(zip(STIFFNESS_NAMES, map(float, k), strict=True))
+        ).static_deflection()
         tol = problem.static_deflection
-        g.append(np.array([r - (1 - tol), (1 + tol) - r]))
+        g.append(np.array([r / d0 - (1 - tol), (1 + tol) - r / d0]))
         return np.concatenate(g)
 
     t_start = max(float(a.max()) for sw, a in amps(x0) if sw.is_objective)
@@ -78,39 +81,83 @@ def run_slsqp(coach, problem, parts, x0, maxiter):
                    method="SLSQP", bounds=bounds, constraints=[{"type": "ineq", "fun": cons}],
                    options={"maxiter": maxiter, "ftol": 1e-8})  # fmt: skip
     wall = time.perf_counter() - t0
-    ver = verify(parts, sol.x[:nv])
-    return sol, wall, nevals, ver
+    return sol, wall, nevals, verify(parts, sol.x[:nv])
+
+
+def feasible(v: float) -> str:
+    return "feasible" if v <= FEASIBLE else f"VIOLATED by {v * 100:.2g} %"
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--maxiter", type=int, default=200, help="SLSQP iteration limit")
+    ap.add_argument("--repeat", type=int, default=3, help="repeats of part 1")
+    ap.add_argument("--front", action="store_true", help="also time the 15-point front")
+    ap.add_argument("--robust", action="store_true", help="also time robust tuning (3 x 8)")
     args = ap.parse_args(argv)
     coach = CoachParams.seed()
     problem = TuningProblem()
     parts = build_problem(coach, problem)
-    starts = coach_start_points(parts.design, 2)
-    names = ", ".join(parts.design.names)
-    for label, x0 in zip(("nominal start", "stiff-primary start"), starts, strict=True):
-        pk = solve_peak_problem(parts, [x0], SolverOptions(max_refinements=0))
-        pkf = solve_peak_problem(parts, [x0], SolverOptions(formulation="full", max_refinements=0))
-        stf = pkf.starts[0]
-        t_full = pkf.timings["build_s"] + pkf.timings["solve_s"]
+    starts = coach_start_points(parts.design, SolverOptions().starts)
+
+    print("== 1. default problem, 3 starts: exchange rows vs all rows (previous method)")
+    ratios, t_ex = [], []
+    for r in range(args.repeat):
+        out = {}
+        for rows in ("exchange", "all"):
+            t0 = time.perf_counter()
+            pk = solve_peak_problem(parts, starts, SolverOptions(rows=rows))
+            out[rows] = (time.perf_counter() - t0, pk)
+        (te, pe), (ta, pa) = out["exchange"], out["all"]
+        ratios.append(ta / te)
+        t_ex.append(te)
+        print(f"  run {r + 1}: exchange {te:.2f} s ({sum(s.iterations for s in pe.starts)} it, "
+              f"{pe.starts[0].rows}-{max(s.rows for s in pe.starts)} rows), verified "
+              f"{pe.verified_objective:.5f} {feasible(pe.verified.max_violation)}; all rows "
+              f"{ta:.2f} s ({sum(s.iterations for s in pa.starts)} it, {pa.starts[0].rows} rows), "
+              f"verified {pa.verified_objective:.5f}; speed-up {ta / te:.1f}x")  # fmt: skip
+    print(f"  median: exchange {statistics.median(t_ex):.2f} s, speed-up "
+          f"{statistics.median(ratios):.1f}x")  # fmt: skip
+
+    print("== 2. each start alone: Ipopt (exchange) vs SLSQP with finite differences, full problem")
+    tot_ip = tot_sl = 0.0
+    for label, x0 in zip(("nominal", "stiff-primary", "Halton"), starts, strict=True):
+        t0 = time.perf_counter()
+        pk = solve_peak_problem(parts, [x0], SolverOptions())
+        t_ip = time.perf_counter() - t0
         st = pk.starts[0]
-        t_ip = pk.timings["build_s"] + pk.timings["solve_s"]
         sol, t_sl, nevals, ver = run_slsqp(coach, problem, parts, x0, args.maxiter)
-        feas = "met" if ver.max_violation <= 1e-3 else f"VIOLATED by {ver.max_violation:.3g}"
-        print(f"== {label}: x0 = {np.array2string(x0, precision=3)} ({names})")
-        print(f"Ipopt (reduced formulation): {st.status}, {st.iterations} iterations, build+solve {t_ip:.2f} s, "
-              f"objective {st.objective:.5f}, verified {st.verified_objective:.5f}")  # fmt: skip
-        print(f"Ipopt (full-space formulation): {stf.status}, {stf.iterations} iterations, build+solve "
-              f"{t_full:.2f} s, objective {stf.objective:.5f}, verified {stf.verified_objective:.5f}")  # fmt: skip
-        print(f"SLSQP : {sol.message} (status {sol.status}), {sol.nit} iterations, {nevals} model evaluations, "
-              f"{t_sl:.2f} s, objective {sol.x[-1]:.5f}, verified {ver.objective:.5f}, constraints {feas}")  # fmt: skip
-        print(f"  Ipopt x {np.array2string(st.x, precision=4)}")
-        print(f"  SLSQP x {np.array2string(sol.x[:-1], precision=4)}")
-        print(f"  speed-up Ipopt vs SLSQP {t_sl / t_ip:.1f}x; verified objective Ipopt {st.verified_objective:.5f} "
-              f"vs SLSQP {ver.objective:.5f}")  # fmt: skip
+        tot_ip, tot_sl = tot_ip + t_ip, tot_sl + t_sl
+        print(f"  {label}: Ipopt {st.status}, {st.iterations} it, {t_ip:.2f} s, verified "
+              f"{st.verified_objective:.5f} {feasible(st.violation)} | SLSQP {sol.nit} it "
+              f"({nevals} evaluations), {t_sl:.2f} s, verified {ver.objective:.5f} "
+              f"{feasible(ver.max_violation)} | {t_sl / t_ip:.1f}x")  # fmt: skip
+    print(f"  all starts: Ipopt {tot_ip:.2f} s, SLSQP {tot_sl:.2f} s, {tot_sl / tot_ip:.1f}x")
+
+    if args.front:
+        from axleopt.tune.pareto import pareto_front
+
+        print("== 3. the 15-point force/ride front (default tuned coach on the axes)")
+        t0 = time.perf_counter()
+        res = tune(coach, problem, SolverOptions())
+        t_tune = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        fr = pareto_front(coach, problem, SolverOptions(), 15,
+                          others={"reference": coach.with_reference_dampers(), "tuned": res.tuned})  # fmt: skip
+        print(f"  front: {time.perf_counter() - t0:.1f} s (ends {fr.timings['ends_s']:.1f} s), "
+              f"{len(fr.front)}/{len(fr.points)} verified points; default tuning {t_tune:.1f} s")  # fmt: skip
+        for p in [fr.force_optimum, *fr.points, fr.quantity_optimum]:
+            print(f"    {p.role:16s} eps {p.epsilon:.5f} force {p.force:.5f} N_MV {p.quantity:.5f} "
+                  f"{'ok' if p.feasible else 'NOT VERIFIED'} {p.iterations} it")  # fmt: skip
+    if args.robust:
+        from axleopt.tune.robust import ScenarioSet
+
+        sc = ScenarioSet()
+        print(f"== 4. robust tuning: {len(sc.loads)} loads x {len(sc.corners())} corners + nominal")
+        t0 = time.perf_counter()
+        rob = tune(coach, problem, SolverOptions(), scenarios=sc)
+        print(f"  robust: {time.perf_counter() - t0:.1f} s (solve {rob.timings['solve_s']:.1f} s), "
+              f"success {rob.success}, worst-case verified {rob.peak.verified_objective:.5f}")  # fmt: skip
     return 0
 
 

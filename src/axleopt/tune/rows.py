@@ -92,7 +92,8 @@ def check_design(problem: PeakProblem, x: np.ndarray) -> Check:
     """Verify the scaled design ``x``: :func:`~axleopt.tune.verify.verify` on the fine grids, and
     the mean-square rows on their grids by the numpy fast path."""
     ver = verify(problem, x)
-    ms = tuple(con.evaluate(problem.numeric(con.plant, x)) for con in problem.mean_square)
+    nums = {pi: problem.numeric(pi, x) for pi in {con.plant for con in problem.mean_square}}
+    ms = tuple(con.evaluate(nums[con.plant]) for con in problem.mean_square)
     objective, violation = ver.objective, ver.max_violation
     for con, rows in zip(problem.mean_square, ms, strict=True):
         if con.objective:

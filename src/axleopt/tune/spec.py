@@ -242,7 +242,10 @@ class Sweep:
         self, plant: Plant, k: np.ndarray, c: np.ndarray, speeds: np.ndarray
     ) -> np.ndarray:
         """Scaled worst-case amplitudes (N, n_out) by the numpy fast path."""
-        num = plant.numeric(k, c)
+        return self.amplitudes_of(plant.numeric(k, c), speeds)
+
+    def amplitudes_of(self, num: NumericModel, speeds: np.ndarray) -> np.ndarray:
+        """:meth:`amplitudes` of a numeric model of the plant (shared by the sweeps of a plant)."""
         om, U = self.excitation(np.asarray(speeds, float))
         Y = harmonic_outputs(num, om.ravel(), U.reshape(-1, U.shape[-1]), self.outputs)
         Y = Y.reshape(om.shape + (len(self.outputs),))

@@ -77,7 +77,7 @@ class Resolvent:
     """
 
     #: Fewest points for which the modal form pays for its eigen-decomposition.
-    MODAL_MIN_POINTS = 200
+    MODAL_MIN_POINTS = 50
 
     def __init__(self, M: np.ndarray, C: np.ndarray, K: np.ndarray, omega: np.ndarray) -> None:
         kern = modal_resolvent(M, C, K) if np.size(omega) >= self.MODAL_MIN_POINTS else None

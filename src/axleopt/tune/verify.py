@@ -77,10 +77,12 @@ def verify(problem: PeakProblem, x: np.ndarray) -> Verification:
     """Evaluate the scaled design ``x`` on every sweep's fine grid with the numpy fast path."""
     sweeps: dict[str, SweepCheck] = {}
     objective, violation = 0.0, 0.0
+    nums: dict[int, Any] = {}  # one numeric model (and modal kernel) per plant
     for sw in problem.sweeps:
-        k, c = problem.totals(sw.plant, x)
+        if sw.plant not in nums:
+            nums[sw.plant] = problem.numeric(sw.plant, x)
         speeds = np.unique(np.concatenate([sw.fine_speeds, sw.speeds]))
-        amp = sw.amplitudes(problem.plants[sw.plant], k, c, speeds)
+        amp = sw.amplitudes_of(nums[sw.plant], speeds)
         n, o = np.unravel_index(
             int(np.nanargmax(np.where(np.isfinite(amp), amp, np.inf))), amp.shape
         )
