@@ -51,3 +51,16 @@ def test_pareto_and_robust_reject_bad_input_before_any_work(tmp_path, capsys, ar
     assert code == 2, err
     assert field in err and "Traceback" not in err
     assert not (tmp_path / "o").exists()
+
+
+def test_robust_tuning_records_its_scenarios(tmp_path):
+    out = tmp_path / "r"
+    code = main(["tune", "--robust", "--robust-loads", "empty", "--tolerances",
+                 "primary=0,secondary=0,dampers=0.15", "--starts", "1", "--band-step", "0.5",
+                 "--ride-step", "8", "--no-compare", "--out", str(out)])  # fmt: skip
+    assert code == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["success"] is True
+    assert s["robust"]["loads"] == ["empty"] and s["robust"]["scenarios_per_load"] == 9
+    assert any("@" in k for k in s["grid_points"])  # rows of the scenario plants were held
+    assert CoachParams.read_toml(out / "tuned.toml").name.endswith("tuned (robust)")

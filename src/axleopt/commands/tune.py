@@ -219,7 +219,9 @@ def run(args: argparse.Namespace) -> int:
     scenarios = scenario_set(args.robust_loads, args.tolerances) if args.robust else None
     check_out(args.out)
     res = tune(coach, problem, options, progress=print_progress, scenarios=scenarios)
-    extra, sections = () if args.no_compare else nominal_and_spread(res, options, print_progress)
+    extra, sections = (
+        ((), ()) if args.no_compare else nominal_and_spread(res, options, print_progress)
+    )
     summary = write_outputs(res, args.out, comparison=not args.no_compare, started=t0,
                             progress=print_progress, extra_coaches=extra, sections=sections)  # fmt: skip
     if not res.success:
