@@ -7,9 +7,14 @@ and off-band axle forces over 2-44.4 m/s no worse than the seed coach with the r
 running stability up to 1.1·v_max = 48.84 m/s at conicity 0.2), verifies the result on a fine grid
 and by the linear critical speed, and compares the tuned coach with the undamped seed coach and
 the seed coach with the reference dampers (forces for both track readings and load cases, modes,
-ride, static deflection, critical speeds and root loci). The run and its output folder are those of ``axleopt tune``
-(:func:`axleopt.tune.tune`, :func:`axleopt.tune.write_outputs`): everything goes under
-``out/design_study/`` (``--out``); headless.
+ride, static deflection, critical speeds and root loci). The run and its output folder are those of
+``axleopt tune`` (:func:`axleopt.tune.tune`, :func:`axleopt.tune.write_outputs`): everything goes
+under ``out/design_study/`` (``--out``); headless.
+
+Trade-off front and robust tuning (on the comparison page): the front of the band force against ride
+comfort (N_MV, :func:`axleopt.tune.pareto.pareto_front`) with the reference and the tuned coach on
+its axes, and a robust tuning over three load cases and the eight tolerance corners
+(:mod:`axleopt.tune.robust`) with the tolerance spread of the nominal and the robust design.
 
 Robustness (``robustness/`` and ``summary.json`` → ``robustness``): a tolerance Monte Carlo of the
 tuned coach and of the reference coach (the seed coach with the reference dampers), every tuned
@@ -18,7 +23,8 @@ band ratio (the tuning objective on its verification grid; :mod:`axleopt.designs
 processes): histograms, the P95 of each and whether the tuned coach's P95 stays below the
 reference coach's median.
 
-``--quick`` is a smoke mode for the test-suite (one start, empty load, coarse grids, 40 samples).
+``--quick`` is a smoke mode for the test-suite (one start, empty load, coarse grids, 40 samples, a
+three-point front, the dampers' tolerance only).
 """
 
 from __future__ import annotations
@@ -38,10 +44,41 @@ from axleopt.errors import InputError  # noqa: E402
 from axleopt.params import CoachParams  # noqa: E402
 from axleopt.tune import SolverOptions, TuningProblem, tune, write_outputs  # noqa: E402
 from axleopt.tune.outputs import check_out  # noqa: E402
+from axleopt.tune.pareto import front_section, pareto_front  # noqa: E402
+from axleopt.tune.robust import DEFAULT_TOLERANCES, ScenarioSet, tolerance_spread  # noqa: E402
 
 
 def say(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
+
+
+def study_front_and_robust(coach, problem, options, res, n_points, scenarios):
+    """The front (reference and tuned coach on its axes) and the robust tuning with the
+    tolerance spread: the extra coaches and sections of the comparison page."""
+    reference = coach.with_reference_dampers()
+    say(f"design study: trade-off front, {n_points} points")
+    front = pareto_front(coach, problem, options, n_points, progress=say,
+                         others={"reference dampers": reference, "tuned": res.tuned})  # fmt: skip
+    sections = [front_section(front)]
+    fo, qo = front.force_optimum, front.quantity_optimum
+    print(f"front: {len(front.front)}/{len(front.points)} verified points, force {fo.force:.4f} "
+          f"at N_MV {fo.quantity:.4f} to {qo.force:.4f} at {qo.quantity:.4f}; "
+          f"{front.timings['total_s']:.0f} s")  # fmt: skip
+    n = len(scenarios.loads) * (1 + len(scenarios.corners()))
+    say(f"design study: robust tuning over {n} scenarios")
+    rob = tune(coach, problem, options, progress=say, scenarios=scenarios)
+    if not rob.success:
+        say(f"design study: robust tuning FAILED: {rob.message}")
+        return [], sections
+    spread = tolerance_spread({res.tuned.name: res.tuned, rob.tuned.name: rob.tuned}, problem,
+                              scenarios, coach)  # fmt: skip
+    for d, nom, lo, hi, _, ex, ok in spread.summary():
+        print(
+            f"tolerance spread of {d}: nominal {nom:.4f}, scenarios {lo:.4f}-{hi:.4f}, "
+            f"constraints {'met' if ok else f'exceeded by {ex * 100:.1f} %'} in the scenarios"
+        )
+    print(f"robust tuning: {rob.timings['total_s']:.0f} s")
+    return [rob.tuned], sections + [spread.section()]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -70,12 +107,16 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     coach = CoachParams.seed()
     problem, options, speeds = TuningProblem(), SolverOptions(), None
+    n_points, scenarios = 15, ScenarioSet()
     if args.quick:
         problem = TuningProblem(loads=("empty",), band_step=0.25, ride_step=4.0, verify_factor=80)
         options = SolverOptions(starts=1, max_refinements=3)
         speeds = np.unique(
             np.r_[np.arange(0.5, 44.4 + 1e-9, 0.25), np.arange(2.0, 5.0 + 1e-9, 0.005)]
         )
+        n_points = 3
+        dampers = tuple(g for g in DEFAULT_TOLERANCES if g.name == "dampers")
+        scenarios = ScenarioSet(loads=("empty",), tolerances=dampers)
     try:
         check_out(args.out)
     except InputError as exc:
@@ -84,8 +125,11 @@ def main(argv: list[str] | None = None) -> int:
     say(f"design study: tuning {', '.join(problem.variables)} of the seed coach "
         f"({options.starts} start(s), band {problem.band[0]:g}-{problem.band[1]:g} m/s)")  # fmt: skip
     res = tune(coach, problem, options, progress=say)
+    extra, sections = [], []
+    if res.success:
+        extra, sections = study_front_and_robust(coach, problem, options, res, n_points, scenarios)
     summary = write_outputs(res, args.out, speeds=speeds, analysis=not args.quick, started=t0,
-                            progress=say)  # fmt: skip
+                            progress=say, extra_coaches=extra, sections=sections)  # fmt: skip
     if not res.success:
         say(f"design study: tuning FAILED: {summary['message']}")
         return 1

@@ -125,6 +125,11 @@ def test_compare_stability_section_side_by_side(tmp_path, capsys):
     assert np.all(np.diff(v, axis=0) <= 0), "v_cr must fall as the conicity rises"
     html = (out / "index.html").read_text(encoding="utf-8")
     assert "Running stability" in html and 'src="root_loci.png"' in html
+    # the headline states each coach's lower v_cr of both loads, before the detail
+    head_part = html[: html.index("<h2>Detail</h2>")]
+    for name in (a.name, "yaw dampers"):
+        low = min(v for (c, _), v in vcr.items() if c == name)
+        assert f"{name} <b>{low:.2f} m/s</b>" in head_part, (name, low)
     assert (out / "root_loci.svg").is_file() and (out / "critical_speed_conicity.csv").is_file()
     doc = json.loads((out / "comparison.json").read_text())
     assert doc["stability"]["critical_speeds"][0]["critical_speed_m_s"] == pytest.approx(

@@ -148,6 +148,46 @@ class ComfortRow:
     Wz_y: float | None
 
 
+@dataclass(frozen=True)
+class PageSection:
+    """A further section of the comparison page, e.g. the tuning's trade-off front or the
+    tolerance spread of the nominal and robust designs: a title, a paragraph, a table and figures.
+
+    :func:`write_comparison` writes the table as ``<key>.csv``, ``data`` (if any) as
+    ``<key>.json`` and each figure as ``<stem>.png``/``.svg``; the page shows them after the peaks.
+
+    Attributes
+    ----------
+    key : str
+        File stem of the section's table (letters, digits, ``_`` and ``-``).
+    title, text : str
+        Heading and paragraph (plain text, escaped on the page).
+    header : tuple of str
+        Column names of the table (one name per quantity, as in the CSV).
+    rows : list of tuple
+        Table rows.
+    figures : tuple of (stem, title, callable)
+        Figures, made by the callable (no argument, returns a matplotlib figure) when written.
+    data : dict, optional
+        JSON-ready numbers of the section.
+    """
+
+    key: str
+    title: str
+    text: str
+    header: tuple[str, ...]
+    rows: list[tuple[Any, ...]]
+    figures: tuple[tuple[str, str, Any], ...] = ()
+    data: dict[str, Any] | None = None
+
+    def __post_init__(self) -> None:
+        import re
+
+        for stem in (self.key, *(f[0] for f in self.figures)):
+            if not re.fullmatch(r"[A-Za-z0-9_-]{1,64}", stem):
+                raise InputError("key", stem, "must be 1-64 letters, digits, '_' or '-'")
+
+
 @dataclass
 class ComparisonResult:
     """Numbers (and, once written, files) of a comparison.
@@ -187,6 +227,8 @@ class ComparisonResult:
         The baseline's modes, per load, with their partners in every coach (MAC).
     notes : DesignNotes or None
         The tuning's active bounds and constraints of a tuned coach.
+    sections : list of PageSection
+        Further sections of the page (written with the comparison).
     """
 
     coaches: list[str]
@@ -208,6 +250,7 @@ class ComparisonResult:
     worse: list[WorseRange] = field(default_factory=list)
     mode_matches: list[ModeMatch] = field(default_factory=list)
     notes: DesignNotes | None = None
+    sections: list[PageSection] = field(default_factory=list)
 
     def peak(self, coach: str, track: str, load: str, quantity: str, where: str = "band") -> float:
         """A peak value from :attr:`peaks` (``where`` = "band" or "overall")."""
@@ -578,6 +621,7 @@ def write_comparison(
         if analysis and figures:
             say(f"comparing: analysis reports, {' and '.join(LOADS)} (modes, Bode plots, shapes)")
         links = _analysis_reports(result, tmp, files) if analysis and figures else []
+        sections = [_write_section(sec, tmp, files, figures) for sec in result.sections]
         html = _template_env().get_template("compare.html.j2").render(
             coaches=result.coaches, band=result.band, peaks=result.peaks, force_figs=force_figs,
             ride_figs=ride_figs, static=result.static_deflection_m, loads=LOADS, modes=result.modes,
@@ -589,7 +633,7 @@ def write_comparison(
             notes=result.notes, worse=summarise_worse(result.worse, collapse=result.undamped_coaches),
             mode_matches=result.mode_matches, infinite=result.infinite_coaches,
             undamped=result.undamped_coaches,
-            quantity_text=QUANTITY_TEXT, inf=float("inf"),
+            quantity_text=QUANTITY_TEXT, inf=float("inf"), sections=sections,
         )  # fmt: skip
         atomic_write_text(tmp / "index.html", html)
         files.append("index.html")
@@ -613,8 +657,32 @@ def _write_stability(
     fig = None
     if figures:
         fig = _save(st.plot_loci(), folder, "root_loci", "Root loci of every coach", files)
+    lowest: dict[str, tuple[float | None, str]] = {}  # coach -> (lowest v_cr over loads, load)
+    for name, load, _, v_cr, *_ in st.rows():
+        if name not in lowest or (v_cr is not None and (lowest[name][0] is None
+                                                        or v_cr < lowest[name][0])):  # fmt: skip
+            lowest[name] = (v_cr, load)
     return {"rows": st.rows(), "sweep_head": head[1:], "sweep": rows, "figure": fig,
+            "lowest": lowest, "conicities": sorted({r[2] for r in st.rows()}),
             "step": st.scan_step_m_s, "range": (float(st.speeds[0]), float(st.speeds[-1]))}  # fmt: skip
+
+
+def _write_section(
+    sec: PageSection, folder: Path, files: list[str], figures: bool
+) -> dict[str, Any]:
+    """Write one :class:`PageSection`'s table, JSON and figures; its entry of the HTML page."""
+    write_csv(folder / f"{sec.key}.csv", sec.header, sec.rows)
+    files.append(f"{sec.key}.csv")
+    if sec.data is not None:
+        atomic_write_text(folder / f"{sec.key}.json", json.dumps(sec.data, indent=1))
+        files.append(f"{sec.key}.json")
+    figs = (
+        [_save(make(), folder, stem, title, files) for stem, title, make in sec.figures]
+        if figures
+        else []
+    )
+    return {"title": sec.title, "text": sec.text, "header": sec.header, "rows": sec.rows,
+            "csv": f"{sec.key}.csv", "figures": figs}  # fmt: skip
 
 
 def _save(fig: Any, folder: Path, stem: str, title: str, files: list[str]) -> dict[str, str]:
@@ -662,6 +730,7 @@ def compare(
     baseline: int = 0,
     notes: DesignNotes | None = None,
     progress: Callable[[str], None] | None = None,
+    sections: Sequence[PageSection] = (),
 ) -> ComparisonResult:
     """Compare two or more coaches and write figures, CSV and an HTML page into ``out``.
 
@@ -700,10 +769,13 @@ def compare(
         The active bounds and constraints of a tuned coach (the design table's last column).
     progress : callable, optional
         Receives a line per phase (coach, comfort, figures, analysis reports).
+    sections : sequence of PageSection
+        Further sections of the page (e.g. the trade-off front of :mod:`axleopt.tune.pareto`).
     """
     check_out(out)
     result = compare_coaches(coaches, band, speeds, tracks, comfort_track, comfort_speeds,
                              stability, conicity, baseline, notes, progress)  # fmt: skip
+    result.sections = list(sections)
     return write_comparison(result, out, figures, analysis, progress)
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -29,6 +29,7 @@ from .diagnose import start_diagnosis
 from .monitor import SolveMonitor, monitoring
 from .multistart import PeakResult, solve_peak_problem
 from .problem import SolverOptions, TuningProblem
+from .robust import ScenarioSet, robust_problem
 from .spec import Design
 from .stability import CriticalSpeeds, coach_critical_speeds
 from .verify import CoachPeaks, ConstraintChecks, band_peaks, check_constraints
@@ -72,6 +73,8 @@ class TuningResult:
     notes : tuple of str
         Why the run failed or ended at its start design, in words
         (:func:`axleopt.tune.diagnose.start_diagnosis`); empty otherwise.
+    scenarios : ScenarioSet or None
+        The scenarios of a robust tuning (:mod:`axleopt.tune.robust`); None: nominal.
     """
 
     success: bool
@@ -87,6 +90,7 @@ class TuningResult:
     message: str = ""
     critical_speeds: CriticalSpeeds | None = None
     notes: tuple[str, ...] = ()
+    scenarios: ScenarioSet | None = None
 
     @property
     def reduction(self) -> float:
@@ -175,6 +179,7 @@ class TuningResult:
             "grid_points": {sw.name: int(sw.speeds.size) for sw in pk.sweeps},
             "problem": self.problem.to_dict(),
             "solver": self.options.to_dict(),
+            "robust": self.scenarios.to_dict() if self.scenarios is not None else None,
         }
 
 
@@ -234,8 +239,10 @@ def tune(
     problem: TuningProblem | None = None,
     options: SolverOptions | None = None,
     progress: Callable[[str], None] | None = None,
+    scenarios: ScenarioSet | None = None,
 ) -> TuningResult:
-    """Tune the coach's suspension (see ``docs/tuning.md``).
+    """Tune the coach's suspension (see ``docs/tuning.md``); with ``scenarios`` robustly, over
+    their load cases and tolerance corners (:func:`axleopt.tune.robust.robust_problem`).
 
     Returns a :class:`TuningResult` whether or not Ipopt converged (``success`` tells); the caller
     decides to raise :class:`~axleopt.errors.ConvergenceError` (the CLI does). ``progress``
@@ -265,7 +272,10 @@ def tune(
     with recording_interrupts(defer=True) as interrupts, \
             monitoring(SolveMonitor(say, interrupts)) as mon:  # fmt: skip
         t0 = time.perf_counter()
-        parts = build_problem(coach, problem)
+        if scenarios is None:
+            parts = build_problem(coach, problem)
+        else:
+            parts = robust_problem(coach, problem, scenarios)
         interrupts.check()
         design = parts.design
         setup = time.perf_counter() - t0
@@ -282,7 +292,8 @@ def tune(
         baseline_peaks["as_given"] = band_peaks(coach, problem)
     tuned, constraints, tuned_peaks = None, None, None
     if pk.success:
-        tuned = coach.replace(name=f"{coach.name} tuned",
+        suffix = " tuned" if scenarios is None else " tuned (robust)"
+        tuned = coach.replace(name=f"{coach.name}{suffix}",
                               **tuned_values(coach, problem, design, pk.x))  # fmt: skip
         constraints = check_constraints(tuned, coach, problem)
         tuned_peaks = band_peaks(tuned, problem)
@@ -307,7 +318,8 @@ def tune(
                      "breaking a constraint", *notes)  # fmt: skip
     timings["total_s"] = time.perf_counter() - t0
     return TuningResult(ok, problem, options, coach, tuned if ok else None, pk, baseline_peaks,
-                        tuned_peaks, constraints, timings, msg, crit, notes)  # fmt: skip
+                        tuned_peaks, constraints, timings, msg, crit, notes,
+                        scenarios)  # fmt: skip
 
 
 def _legacy_folder(folder: Path) -> bool:
@@ -331,6 +343,8 @@ def write_outputs(
     analysis: bool = True,
     started: float | None = None,
     progress: Callable[[str], None] | None = None,
+    extra_coaches: Sequence[CoachParams] = (),
+    sections: Sequence[Any] = (),
 ) -> dict[str, Any]:
     """Write the output folder of a tuning run (see the module notes); returns ``summary.json``.
 
@@ -348,6 +362,10 @@ def write_outputs(
     started : float, optional
         ``time.perf_counter()`` at the start of the run: records ``timings_s.run_total_s``.
     progress : callable, optional
+    extra_coaches : sequence of CoachParams
+        Further coaches of the comparison (e.g. the nominal design beside a robust one).
+    sections : sequence of axleopt.compare.PageSection
+        Further sections of the comparison page (e.g. the front, the tolerance spread).
     """
     say = progress or (lambda s: None)
     summary = result.to_dict()
@@ -359,11 +377,12 @@ def write_outputs(
 
             coach, problem = result.coach, result.problem
             say("comparing the tuned coach with the undamped coach and with the reference dampers")
-            cmp = compare([coach.without_damping(), coach.with_reference_dampers(), result.tuned],
+            cmp = compare([coach.without_damping(), coach.with_reference_dampers(), result.tuned,
+                           *extra_coaches],
                           tmp / "compare", band=problem.band, speeds=speeds, analysis=analysis,
                           comfort_track=problem.ride_track if problem.random_ride else None,
                           conicity=problem.conicity, baseline=1, notes=result.design_notes(),
-                          progress=say)  # fmt: skip
+                          progress=say, sections=sections)  # fmt: skip
             summary["comparison"] = {"folder": "compare", "peaks": [p.to_dict() for p in cmp.peaks],
                                      "static_deflection_m": cmp.static_deflection_m}  # fmt: skip
         if started is not None:

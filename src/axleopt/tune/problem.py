@@ -56,6 +56,10 @@ STABILITY_SCAN_TOP = 150.0
 #: Formulations of the NLP (:mod:`axleopt.tune.nlp_reduced`, :mod:`axleopt.tune.nlp_full`).
 FORMULATIONS: tuple[str, ...] = ("reduced", "full")
 
+#: Row strategies of the NLP (:mod:`axleopt.tune.multistart`): an exchange (active-set) method
+#: over the verification grid, or every row of the optimiser grid with grid refinement.
+ROW_STRATEGIES: tuple[str, ...] = ("exchange", "all")
+
 
 def _speed_range(field: str, rng: tuple[float, float]) -> None:
     lo, hi = rng
@@ -397,6 +401,12 @@ class SolverOptions:
     ipopt_options : tuple of (key, value)
         Extra CasADi/Ipopt options (e.g. ``(("ipopt.max_iter", 1),)``), over
         :data:`~axleopt.tune.formulation.IPOPT_DEFAULTS`.
+    rows : {"exchange", "all"}
+        Which rows the NLP holds. "exchange" (default): only rows near each sweep's local maxima
+        on the verification grid, plus every row the verification finds violated, re-solved
+        warm-started until the verification holds (``peak_tolerance`` and ``max_refinements``
+        do not apply; the tolerance is 0.1 %). "all": every row of the optimiser grids, refined
+        where the verification disagrees (:mod:`axleopt.tune.multistart`).
     """
 
     formulation: str = "reduced"
@@ -404,10 +414,12 @@ class SolverOptions:
     peak_tolerance: float = 0.02
     max_refinements: int = 4
     ipopt_options: tuple[tuple[str, Any], ...] = ()
+    rows: str = "exchange"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "ipopt_options", tuple(tuple(kv) for kv in self.ipopt_options))
         _choice("formulation", self.formulation, FORMULATIONS)
+        _choice("rows", self.rows, ROW_STRATEGIES)
         if not (isinstance(self.starts, Integral) and 1 <= self.starts <= MAX_STARTS):
             raise InputError("starts", self.starts, f"must be an integer in [1, {MAX_STARTS}]")
         if not (math.isfinite(self.peak_tolerance) and self.peak_tolerance > 0):
