@@ -281,7 +281,7 @@ def tune(
         setup = time.perf_counter() - t0
         pts = coach_start_points(design, options.starts)
         say(f"tuning {len(design.names)} variables from {len(pts)} start(s); grids: "
-            + ", ".join(f"{s.name} {s.speeds.size}" for s in parts.sweeps))  # fmt: skip
+            + _grids_line(parts.sweeps))  # fmt: skip
         pk = solve_peak_problem(parts, pts, options, mon.say)
         interrupts.check()  # a signal CasADi swallowed in the last solve ends the run here
     timings = {"setup_s": setup, **pk.timings}
@@ -320,6 +320,15 @@ def tune(
     return TuningResult(ok, problem, options, coach, tuned if ok else None, pk, baseline_peaks,
                         tuned_peaks, constraints, timings, msg, crit, notes,
                         scenarios)  # fmt: skip
+
+
+def _grids_line(sweeps: Sequence[Any]) -> str:
+    """``band/empty 31, ...`` of the nominal sweeps; the scenario copies of a robust problem
+    (``name@corner``, the same grids) counted, not listed."""
+    nominal = [s for s in sweeps if "@" not in s.name]
+    text = ", ".join(f"{s.name} {s.speeds.size}" for s in nominal)
+    copies = len(sweeps) - len(nominal)
+    return text + (f" (plus {copies} scenario copies of these grids)" if copies else "")
 
 
 def _legacy_folder(folder: Path) -> bool:
