@@ -52,6 +52,7 @@ from ..params import CoachParams
 from ..results import json_number
 from .coach import build_problem, coach_start_points
 from .multistart import PeakResult, Session, solve_peak_problem
+from .pareto_stability import StabilityQuantity  # noqa: F401  (re-exported)
 from .problem import SolverOptions, TuningProblem
 from .ride import as_objective, with_index_limit
 from .rows import check_design
@@ -71,13 +72,28 @@ NEIGHBOUR_MAX_ITER = 25
 class FrontQuantity(Protocol):
     """A quantity traded against the band force: rows of the tuning problem limited by ε.
 
-    ``name`` is its name in CSV/JSON (e.g. ``N_MV_rms``), ``label`` the axis label with its unit.
-    The front minimises the force subject to quantity ≤ ε (a quantity that is better when larger,
-    such as a critical speed, is passed negated).
+    ``name`` is its name in CSV/JSON (e.g. ``N_MV_rms``), ``label`` the axis label with its unit,
+    ``method`` how it is verified (one phrase). The front minimises the force subject to
+    quantity ≤ ε, or quantity ≥ ε when ``larger_is_better`` (e.g. a critical speed; its values are
+    stored and shown as they are, not negated). ``end_epsilon`` None: the quantity end is the
+    quantity's optimum (:meth:`minimised`); a number: the quantity has no smooth optimum, ε runs
+    from the force optimum's quantity to this value and the quantity end is the last verified
+    point.
     """
 
     name: str
     label: str
+    method: str
+    larger_is_better: bool
+
+    @property
+    def end_epsilon(self) -> float | None:
+        """The last ε of the front, or None (the quantity optimum ends it)."""
+        ...
+
+    def bind(self, coach: CoachParams, problem: TuningProblem) -> FrontQuantity:
+        """This quantity for the front's coach and (its own) tuning problem."""
+        ...
 
     def tuning_problem(self, problem: TuningProblem) -> TuningProblem:
         """The tuning problem with this quantity's rows switched on."""
@@ -88,7 +104,8 @@ class FrontQuantity(Protocol):
         ...
 
     def minimised(self, parts: PeakProblem) -> PeakProblem:
-        """The problem minimising the quantity (no band objective)."""
+        """The problem minimising the quantity (no band objective; only when ``end_epsilon`` is
+        None)."""
         ...
 
     def value(self, parts: PeakProblem, x: np.ndarray) -> float:
@@ -109,10 +126,19 @@ class RideQuantity:
     index: str = "nmv"
     name: str = "N_MV_rms"
     label: str = "worst N_MV from the weighted RMS (EN 12299) [-]"
+    method: str = "comfort.ride_indices on its own grid"
+    larger_is_better: bool = False
 
     def __post_init__(self) -> None:
         if self.index != "nmv":
             raise InputError("index", self.index, "the ride front supports nmv")
+
+    @property
+    def end_epsilon(self) -> None:
+        return None
+
+    def bind(self, coach: CoachParams, problem: TuningProblem) -> RideQuantity:
+        return self
 
     def tuning_problem(self, problem: TuningProblem) -> TuningProblem:
         # rows normalised by the index 1.0; each ε sets its own limit (with_index_limit)
@@ -159,7 +185,8 @@ class FrontPoint:
     quantity_rows : float
         The quantity from the NLP's rows (numpy, the rows' own grid) [-].
     feasible : bool
-        The solve converged, its verified constraints hold and quantity ≤ ε within
+        The solve converged, its verified constraints hold and quantity ≤ ε (≥ ε for a quantity
+        better when larger) within
         :data:`~axleopt.tune.verify.MET_TOLERANCE`.
     x : ndarray
         Scaled design [-]; ``values`` the totals [N/m, N·s/m].
@@ -204,8 +231,11 @@ class ParetoFront:
         ``verify_factor`` times finer [m/s].
     points : list of FrontPoint
         The ε-points, from the force end (largest ε) to the quantity end.
-    force_optimum, quantity_optimum : FrontPoint
-        The single-objective optima.
+    force_optimum : FrontPoint
+        The force optimum.
+    quantity_optimum : FrontPoint or None
+        The quantity optimum; None for a quantity without one (its quantity end is the last
+        verified point, :attr:`FrontQuantity.end_epsilon`).
     knee : int or None
         Index into :attr:`points` of the knee (module notes).
     others : dict
@@ -221,21 +251,30 @@ class ParetoFront:
     verify_factor: int
     points: list[FrontPoint]
     force_optimum: FrontPoint
-    quantity_optimum: FrontPoint
+    quantity_optimum: FrontPoint | None
     knee: int | None
     others: dict[str, tuple[float, float]] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
+    method: str = ""
 
     @property
     def front(self) -> list[FrontPoint]:
-        """The feasible ε-points, in order of ε (decreasing)."""
+        """The feasible ε-points, in order of ε from the force end."""
         return [p for p in self.points if p.feasible]
 
     @property
     def success(self) -> bool:
-        """Both optima and at least :data:`MIN_POINTS` ε-points are verified."""
-        return self.force_optimum.feasible and self.quantity_optimum.feasible and len(
+        """Both optima (the force optimum alone without a quantity optimum) and at least
+        :data:`MIN_POINTS` ε-points are verified."""
+        qo = self.quantity_optimum
+        return self.force_optimum.feasible and (qo is None or qo.feasible) and len(
             self.front) >= MIN_POINTS  # fmt: skip
+
+    @property
+    def ends(self) -> list[FrontPoint]:
+        """The force optimum and the quantity optimum (if any)."""
+        return [self.force_optimum] + ([] if self.quantity_optimum is None else
+                                       [self.quantity_optimum])  # fmt: skip
 
     CSV_COLUMNS = ("role", "epsilon", "force_ratio", "quantity", "quantity_rows", "feasible",
                    "knee", "iterations", "wall_time_s", "message")  # fmt: skip
@@ -245,7 +284,7 @@ class ParetoFront:
         knee = self.points[self.knee] if self.knee is not None else None
         return [(p.role, p.epsilon, p.force, p.quantity, p.quantity_rows, p.feasible, p is knee,
                  p.iterations, p.wall_time_s, p.message, *p.values.values())
-                for p in [self.force_optimum, *self.points, self.quantity_optimum]]  # fmt: skip
+                for p in [*self.ends[:1], *self.points, *self.ends[1:]]]  # fmt: skip
 
     def header(self) -> list[str]:
         names = list(self.force_optimum.values)
@@ -257,7 +296,9 @@ class ParetoFront:
             "band_step_m_s": self.band_step, "verify_step_m_s": self.band_step / self.verify_factor,
             "force_definition": "worst dynamic axle-force ratio F/F_st in the band, both loads",
             "force_optimum": self.force_optimum.to_dict(),
-            "quantity_optimum": self.quantity_optimum.to_dict(),
+            "quantity_optimum": None if self.quantity_optimum is None
+                                else self.quantity_optimum.to_dict(),
+            "method": self.method,
             "points": [p.to_dict() for p in self.points], "knee": self.knee,
             "knee_definition": "feasible point farthest from the chord between the end points, "
                                "force and quantity scaled by their ranges",
@@ -278,7 +319,7 @@ class ParetoFront:
                     label=f"front ({len(fr)} verified points)")  # fmt: skip
             for p, mk, lab in ((self.force_optimum, "s", "force optimum"),
                                (self.quantity_optimum, "D", f"{self.quantity} optimum")):  # fmt: skip
-                if p.feasible:
+                if p is not None and p.feasible:
                     ax.plot(p.quantity, p.force, mk, ms=11, mfc="none", color="C0", label=lab)
             if self.knee is not None:
                 k = self.points[self.knee]
@@ -366,9 +407,10 @@ def pareto_front(
     """
     check_points(n_points)
     options = options or SolverOptions()
-    quantity = quantity or RideQuantity()
     say = progress or (lambda s: None)
+    quantity = quantity or RideQuantity()
     tp = quantity.tuning_problem(problem or TuningProblem())
+    quantity = quantity.bind(coach, tp)
     options.check(tp)
     t0 = time.perf_counter()
     parts = build_problem(coach, tp)
@@ -377,38 +419,78 @@ def pareto_front(
     say(f"front: force optimum ({quantity.name} free), {len(starts)} start(s)")
     f_res = solve_peak_problem(quantity.limited(parts, None), starts, options, say)
     force_opt = ev.point("force optimum", math.nan, f_res)
-    # the quantity optimum from every local optimum the force's starts reached (best first)
-    local = _distinct([force_opt.x] + [s.x for s in sorted(f_res.starts, key=lambda s: s.verified_objective)
-                                        if s.success])[:2]  # fmt: skip
-    q_starts = local if len(local) > 1 else _distinct(local + [starts[0]])
-    say(f"front: {quantity.name} optimum (no band objective), {len(q_starts)} start(s)")
-    q_res = solve_peak_problem(quantity.minimised(parts), q_starts, options, say)
-    q_opt = ev.point("quantity optimum", math.nan, q_res)
+    q_opt: FrontPoint | None = None
+    if quantity.end_epsilon is None:
+        # the quantity optimum from every local optimum the force's starts reached (best first)
+        local = _distinct([force_opt.x] + [s.x for s in sorted(f_res.starts, key=lambda s: s.verified_objective)
+                                            if s.success])[:2]  # fmt: skip
+        q_starts = local if len(local) > 1 else _distinct(local + [starts[0]])
+        say(f"front: {quantity.name} optimum (no band objective), {len(q_starts)} start(s)")
+        q_res = solve_peak_problem(quantity.minimised(parts), q_starts, options, say)
+        q_opt = ev.point("quantity optimum", math.nan, q_res)
     t_ends = time.perf_counter() - t0
     points: list[FrontPoint] = []
-    results: list[PeakResult] = []
-    if force_opt.feasible and q_opt.feasible:
+    near = replace(options, ipopt_options=options.ipopt_options
+                   + (("ipopt.max_iter", NEIGHBOUR_MAX_ITER),))  # fmt: skip
+    if force_opt.feasible and q_opt is not None and q_opt.feasible:
         hi, lo = force_opt.quantity_rows, q_opt.quantity_rows
         session = Session()
         x = force_opt.x
-        near = replace(options, ipopt_options=options.ipopt_options
-                       + (("ipopt.max_iter", NEIGHBOUR_MAX_ITER),))  # fmt: skip
         for k, eps in enumerate(np.linspace(hi, lo, n_points)):
             say(f"front: point {k + 1}/{n_points}, {quantity.name} <= {eps:.5g}")
             res = ev.solve(float(eps), [x], near, session, say)
             if not res.success:  # the quantity optimum is feasible for every eps >= lo
                 say("front: retried from the quantity optimum")
                 res = ev.solve(float(eps), [q_opt.x], options, Session(), say)
-            results.append(res)
             points.append(ev.point("epsilon", float(eps), res))
             if res.success:
                 x = res.x
+        _monotone(ev, points, options, say)
+    elif force_opt.feasible and q_opt is None:
+        points = _to_end(ev, force_opt, quantity.end_epsilon, n_points, options, near, say)
         _monotone(ev, points, options, say)
     knee = knee_index(points)
     other_pts = {name: ev.coach_point(c) for name, c in (others or {}).items()}
     timings = {"ends_s": t_ends, "total_s": time.perf_counter() - t0}
     return ParetoFront(quantity.name, quantity.label, tp.band, tp.band_step, tp.verify_factor,
-                       points, force_opt, q_opt, knee, other_pts, timings)  # fmt: skip
+                       points, force_opt, q_opt, knee, other_pts, timings, quantity.method)  # fmt: skip
+
+
+def _to_end(ev: _Evaluator, force_opt: FrontPoint, end: float, n_points: int,
+            options: SolverOptions, near: SolverOptions,
+            say: Callable[[str], None]) -> list[FrontPoint]:  # fmt: skip
+    """The ε-points of a quantity without an optimum (better when larger): ε from the force
+    optimum's quantity (rows) to ``end``, each from its neighbour's design (its own session: the
+    rows may differ in number from ε to ε), then retried from it with the
+    full iteration budget); after a point that cannot be solved the rest are recorded as not
+    solved (a larger ε only shrinks the feasible set). A neighbour whose rows' value already meets
+    ε and whose force is smaller than the solve's is kept for ε (the solves are local)."""
+    start = force_opt.quantity_rows
+    if not start < end:
+        say(f"front: the force optimum's {ev.q.name} {start:.5g} is not below the end {end:.5g}")
+        return []
+    points: list[FrontPoint] = []
+    x = force_opt.x
+    eps_all = [float(e) for e in np.linspace(start, end, n_points)]
+    for k, eps in enumerate(eps_all):
+        say(f"front: point {k + 1}/{n_points}, {ev.q.name} >= {eps:.5g}")
+        # a fresh session: the number of rows changes with ε (the stability grid ends at ε)
+        res = ev.solve(eps, [x], near, Session(), say)
+        if not res.success:
+            say("front: retried from the neighbour with the full iteration budget")
+            res = ev.solve(eps, [x], options, Session(), say)
+        point = ev.point("epsilon", eps, res)
+        kept = ev.relabelled(points[-1] if points else force_opt, eps,
+                             "the neighbour's design: it meets this limit")  # fmt: skip
+        if kept is not None and (not point.feasible or kept.force < point.force):
+            point = kept
+        points.append(point)
+        if not point.feasible:
+            points += [ev.unsolved(e, f"not solved: the smaller limit {eps:.5g} was not met")
+                       for e in eps_all[k + 1:]]  # fmt: skip
+            break
+        x = point.x
+    return points
 
 
 class _Evaluator:
@@ -432,10 +514,30 @@ class _Evaluator:
         tuned = self.coach.replace(**values)
         q = self.q.verified(tuned, self.tp)
         force = band_peaks(tuned, self.tp).worst_band_ratio
-        ok = math.isnan(eps) or q <= eps * (1 + MET_TOLERANCE)
-        msg = "" if ok else f"verified {self.q.name} {q:.5g} above its limit {eps:.5g}"
+        ok = math.isnan(eps) or self.meets(q, eps)
+        side = "below" if self.q.larger_is_better else "above"
+        msg = "" if ok else f"verified {self.q.name} {q:.5g} {side} its limit {eps:.5g}"
         return FrontPoint(role, eps, force, q, q_rows, ok, res.x, values, res.iterations,
                           res.timings.get("total_s", 0.0), msg)  # fmt: skip
+
+    def meets(self, q: float, eps: float) -> bool:
+        """q ≤ ε (≥ ε for a quantity better when larger) within MET_TOLERANCE."""
+        if self.q.larger_is_better:
+            return q >= eps * (1 - MET_TOLERANCE)
+        return q <= eps * (1 + MET_TOLERANCE)
+
+    def relabelled(self, p: FrontPoint, eps: float, message: str) -> FrontPoint | None:
+        """``p``'s design as the point of ``eps`` if it is verified and meets ``eps`` by both its
+        rows' value and its verified quantity; else None."""
+        if not (p.feasible and self.meets(p.quantity_rows, eps) and self.meets(p.quantity, eps)):
+            return None
+        return replace(p, role="epsilon", epsilon=eps, message=message)
+
+    def unsolved(self, eps: float, message: str) -> FrontPoint:
+        x = np.full(len(self.parts.design.names), math.nan)
+        values = {n: math.nan for n in self.parts.design.names}
+        return FrontPoint("epsilon", eps, math.nan, math.nan, math.nan, False, x, values, 0, 0.0,
+                          message)  # fmt: skip
 
     def coach_point(self, coach: CoachParams) -> tuple[float, float]:
         return band_peaks(coach, self.tp).worst_band_ratio, self.q.verified(coach, self.tp)
@@ -444,7 +546,8 @@ class _Evaluator:
 def _monotone(ev: _Evaluator, points: list[FrontPoint], options: SolverOptions,
               say: Callable[[str], None]) -> None:  # fmt: skip
     """Backward pass: a looser point with more force than its tighter neighbour is re-solved from
-    the neighbour's design (feasible for it) and replaced when that is better."""
+    the neighbour's design (feasible for it) and replaced when that is better, or by the
+    neighbour's design itself when that meets the looser limit and has the smaller force."""
     for k in range(len(points) - 2, -1, -1):
         loose, tight = points[k], points[k + 1]
         if not tight.feasible or (
@@ -454,6 +557,9 @@ def _monotone(ev: _Evaluator, points: list[FrontPoint], options: SolverOptions,
         say(f"front: point {k + 1} re-solved from point {k + 2} (monotonicity)")
         res = ev.solve(loose.epsilon, [tight.x], options, Session(), say)
         cand = ev.point("epsilon", loose.epsilon, res)
+        same = ev.relabelled(tight, loose.epsilon, "the tighter neighbour's design (monotonicity)")
+        if same is not None and (not cand.feasible or same.force < cand.force):
+            cand = same
         if cand.feasible and (not loose.feasible or cand.force < loose.force):
             points[k] = cand
 
@@ -469,12 +575,21 @@ def front_section(front: ParetoFront) -> Any:
 
     bad = [p for p in front.points if not p.feasible]
     knee = front.points[front.knee] if front.knee is not None else None
+    if front.quantity_optimum is None:
+        span = (
+            f"{front.quantity} ≥ ε for {len(front.points)} values of ε from the force "
+            "optimum's up to a set end, the last verified point the quantity end"
+        )
+    else:
+        span = (
+            f"{front.quantity} ≤ ε for {len(front.points)} values of ε between the two "
+            "single-objective optima"
+        )
     text = (
         f"Worst dynamic force ratio in {front.band[0]:g}-{front.band[1]:g} m/s (both loads, grid "
         f"{front.band_step / front.verify_factor:g} m/s) against {front.quantity} by "
-        f"ε-constraint: min force s.t. {front.quantity} ≤ ε for {len(front.points)} values of ε "
-        f"between the two single-objective optima, each solved from its neighbour and verified "
-        f"({front.quantity} by comfort.ride_indices on its own grid). {len(front.front)} points "
+        f"ε-constraint: min force s.t. {span}, each solved from its neighbour and verified "
+        f"({front.quantity} by {front.method}). {len(front.front)} points "
         f"verified" + (f", {len(bad)} not (listed, not drawn)" if bad else "") + ". Knee: the "
         "point farthest from the chord between the end points, both axes scaled by their ranges"
         + (f" ({front.quantity} {knee.quantity:.4g}, force {knee.force:.4g})." if knee else
