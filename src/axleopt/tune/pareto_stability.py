@@ -149,7 +149,8 @@ class StabilityQuantity:
 
     def value(self, parts: PeakProblem, x: np.ndarray) -> float:
         coach, problem = self._bound()
-        tuned = coach.replace(**parts.design.values(x))
+        # into the bounds first: Ipopt may step a bound by its relaxation (a damper at -1e-4 N·s/m)
+        tuned = coach.replace(**parts.design.values(parts.design.clip(x)))
         speeds = np.arange(OPERATING_RANGE[0], STABILITY_SCAN_TOP + 1e-9, SCAN_STEP)
         con = StabilityConstraint(coach, problem.loads, problem.conicity, speeds, ROW_MARGIN,
                                   problem.stability_sharpness, hessian="none")  # fmt: skip
