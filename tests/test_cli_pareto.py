@@ -33,10 +33,36 @@ def test_pareto_writes_the_verified_front(tmp_path, capsys):
     assert "verified points" in capsys.readouterr().out
 
 
+def test_pareto_critical_speed_front(tmp_path, capsys):
+    """--quantity critical-speed: v_cr in m/s (positive) in its own column, each point stable to
+    its ε, no stability optimum (the front ends at --vcr-max or its last verified point)."""
+    tuned = tmp_path / "tuned.toml"
+    CoachParams.seed().replace(name="seed tuned", k_z1=1.042e6, c_z2=100e3).write_toml(tuned)
+    out = tmp_path / "front"
+    code = main(["pareto", "--quantity", "critical-speed", "--vcr-max", "94", "--tuned", str(tuned),
+                 "--points", "3", "--starts", "1", "--no-compare", "--ride-speeds", "44.4",
+                 "--out", str(out)])  # fmt: skip
+    assert code == 0, capsys.readouterr().err[-2000:]
+    doc = json.loads((out / "front.json").read_text())
+    assert doc["quantity"] == "critical_speed_m_s" and doc["quantity_optimum"] is None
+    assert doc["success"] is True and doc["points"][-1]["epsilon"] == 94.0
+    assert doc["others"]["reference dampers"]["critical_speed_m_s"] == pytest.approx(37.7, abs=0.1)
+    with open(out / "front.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["role"] for r in rows] == ["force optimum"] + ["epsilon"] * 3
+    for r in rows[1:]:
+        assert r["feasible"] == "True"
+        assert float(r["critical_speed_m_s"]) >= float(r["epsilon"]) * (1 - 1e-3) > 0
+    assert "critical_speed_m_s end" in capsys.readouterr().out
+
+
 @pytest.mark.parametrize(
     ("argv", "field"),
     [
         (["pareto", "--points", "2"], "--points"),
+        (["pareto", "--quantity", "critical-speed", "--vcr-max", "40"], "--vcr-max"),
+        (["pareto", "--quantity", "critical-speed", "--vcr-max", "200"], "--vcr-max"),
+        (["pareto", "--quantity", "comfort"], "--quantity"),
         (["pareto", "--vars", "k_z1,k_q9"], "--vars"),
         (["pareto", "--ride-speeds", "10,100"], "--ride-speeds"),
         (["pareto", "--tuned", "/nonexistent/tuned.toml"], "error: --tuned"),

@@ -1,8 +1,10 @@
 """The trade-off front of the worst dynamic axle-force ratio in a speed band against ride comfort
-(N_MV from the weighted RMS, EN 12299, worst floor point, load case and speed on a random track),
-by ε-constraint: the two single-objective optima and --points tunings in between, each
-warm-started from its neighbour and verified (see docs/tuning.md). The reference-damped coach and
-the default tuned coach are placed on the same axes.
+(--quantity nmv: N_MV from the weighted RMS, EN 12299, worst floor point, load case and speed on a
+random track; the two single-objective optima and --points tunings in between) or against running
+stability (--quantity critical-speed: the lowest linear critical speed at the design conicity;
+--points tunings stable up to ε from the force optimum's critical speed to --vcr-max), by
+ε-constraint, each warm-started from its neighbour and verified (see docs/tuning.md). The
+reference-damped coach and the default tuned coach are placed on the same axes.
 
 Writes the folder --out (built aside, renamed into place): front.csv, front.json, front.png/svg
 and compare/ (the reference-damped coach, the default tuned coach and the front's optima and knee,
@@ -15,7 +17,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from ..tune.problem import SolverOptions, TuningProblem
+from ..tune.problem import STABILITY_SCAN_TOP, SolverOptions, TuningProblem
 from .common import (
     add_band_argument,
     add_coach_arguments,
@@ -27,14 +29,20 @@ from .common import (
 from .tune import parse_bounds, parse_speed_list
 
 NAME = "pareto"
-HELP = "trade-off front of the band's axle force against ride comfort (N_MV), verified"
+HELP = (
+    "trade-off front of the band's axle force against ride comfort (N_MV) or the critical "
+    "speed, verified"
+)
 
 #: Fields of TuningProblem / SolverOptions / pareto_front -> the flags that set them.
 FLAGS: dict[str, str] = {
     "variables": "--vars", "bounds": "--bounds", "band": "--band", "ride_track": "--ride-track",
     "comfort_speeds": "--ride-speeds", "starts": "--starts", "n_points": "--points",
-    "out": "--out", "tuned": "--tuned",
+    "out": "--out", "tuned": "--tuned", "upper": "--vcr-max", "quantity": "--quantity",
 }  # fmt: skip
+
+#: --quantity -> the front's quantity.
+QUANTITIES = ("nmv", "critical-speed")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -53,6 +61,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="starting points of the force optimum (default %(default)s)")  # fmt: skip
     parser.add_argument("--points", type=int, default=15,
                         help="ε-points between the two optima (default %(default)s)")  # fmt: skip
+    parser.add_argument("--quantity", choices=QUANTITIES, default="nmv",
+                        help="the quantity traded against the force: nmv (ride, N_MV) or "
+                        "critical-speed (the lowest linear critical speed at the design conicity); "
+                        "default %(default)s")  # fmt: skip
+    parser.add_argument("--vcr-max", type=float, default=STABILITY_SCAN_TOP, metavar="V",
+                        help="critical-speed front: its largest ε, the critical speed it is "
+                        f"pushed to [m/s], above the stability limit {P.stability_limit:g} and at "
+                        "most the top of the verification scan (default %(default)g)")  # fmt: skip
     parser.add_argument("--ride-track", default=P.ride_track,
                         help="random track of N_MV (default %(default)s)")  # fmt: skip
     parser.add_argument("--ride-speeds", default=",".join(f"{v:g}" for v in P.comfort_speeds),
@@ -72,7 +88,15 @@ def run(args: argparse.Namespace) -> int:
     from ..io import check_output_folder, manifest_generator, output_folder
     from ..params import CoachParams
     from ..tune.outputs import tune
-    from ..tune.pareto import GENERATOR, check_points, front_section, pareto_front, write_front
+    from ..tune.pareto import (
+        GENERATOR,
+        RideQuantity,
+        StabilityQuantity,
+        check_points,
+        front_section,
+        pareto_front,
+        write_front,
+    )
 
     t0 = time.perf_counter()
     check_points(args.points)
@@ -83,6 +107,11 @@ def run(args: argparse.Namespace) -> int:
         comfort_speeds=parse_speed_list(args.ride_speeds),
     )  # fmt: skip
     options = SolverOptions(starts=args.starts)
+    if args.quantity == "critical-speed":
+        quantity = StabilityQuantity(upper=args.vcr_max)
+        quantity.tuning_problem(problem)  # checks --vcr-max against the limit before any work
+    else:
+        quantity = RideQuantity()
     tuned = None
     if args.tuned:
         try:
@@ -98,14 +127,16 @@ def run(args: argparse.Namespace) -> int:
             raise ConvergenceError(f"the default tuning did not converge: {res.message}")
         tuned = res.tuned
     reference = coach.with_reference_dampers()
-    front = pareto_front(coach, problem, options, args.points,
+    front = pareto_front(coach, problem, options, args.points, quantity,
                          others={"reference dampers": reference, "default tuned": tuned},
                          progress=print_progress)  # fmt: skip
     with output_folder(args.out, GENERATOR) as tmp:
         write_front(front, tmp)
         if not args.no_compare and front.success:
-            ends = [front.force_optimum, front.quantity_optimum]
-            names = ["front: force optimum", f"front: {front.quantity} optimum"]
+            ends = [front.force_optimum] + ([front.quantity_optimum] if front.quantity_optimum
+                                            else [front.front[-1]])  # fmt: skip
+            names = ["front: force optimum", f"front: {front.quantity} "
+                     + ("optimum" if front.quantity_optimum else "end")]  # fmt: skip
             if front.knee is not None:
                 ends.append(front.points[front.knee])
                 names.append("front: knee")
@@ -114,11 +145,13 @@ def run(args: argparse.Namespace) -> int:
             print_progress("pareto: comparing the front's designs with the reference coach")
             compare(coaches, tmp / "compare", band=problem.band, analysis=False,
                     comfort_track=problem.ride_track, sections=[front_section(front)])  # fmt: skip
-    fo, qo = front.force_optimum, front.quantity_optimum
+    fo = front.force_optimum
+    qo = front.quantity_optimum or (front.front[-1] if front.front else fo)
+    end = "optimum" if front.quantity_optimum else "end, the last verified point"
     print(f"front of {len(front.front)}/{len(front.points)} verified points in "
           f"{time.perf_counter() - t0:.1f} s: force {fo.force:.4f} at {front.quantity} "
           f"{fo.quantity:.4f} (force optimum) to {qo.force:.4f} at {qo.quantity:.4f} "
-          f"({front.quantity} optimum)")  # fmt: skip
+          f"({front.quantity} {end})")  # fmt: skip
     for name, (f, q) in front.others.items():
         print(f"{name}: force {f:.4f}, {front.quantity} {q:.4f}")
     print(f"wrote {args.out}/front.csv, front.json, front.png" +
