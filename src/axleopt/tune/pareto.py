@@ -5,7 +5,9 @@ Notes
 The second quantity q is a set of rows of the tuning problem whose limit is ε
 (:class:`FrontQuantity`, pluggable): the ride index here (:class:`RideQuantity`, the random-track
 mean-square rows of :mod:`axleopt.tune.ride`, N_MV from the weighted RMS, worst floor point, load
-case and speed); the running-stability margin is meant to be another one. The front is
+case and speed), or the linear critical speed (:class:`~axleopt.tune.pareto_stability.
+StabilityQuantity`, better when larger and without an optimum: its front is described in that
+module). The front is
 
 1. the force optimum: min t (the band objective) with the quantity's rows off, from the
    multi-start's starting points; its quantity q_F;
@@ -21,6 +23,10 @@ case and speed); the running-stability margin is meant to be another one. The fr
    :func:`axleopt.comfort.ride_indices` on its adaptive grid) within
    :data:`~axleopt.tune.verify.MET_TOLERANCE` of ε. A point that did not converge or fails its
    verification is kept as such (``feasible`` False) and never drawn as a front point.
+
+A quantity without an optimum (``end_epsilon`` a number) skips step 2: ε runs from q_F to
+``end_epsilon``, each point from its neighbour's design in its own session, and after the first
+point that cannot be solved the rest are recorded as not solved (:func:`_to_end`).
 
 The knee is the feasible point farthest from the chord between the two end points, with force and
 quantity each scaled by its range over the front (the point of the largest "bulge": beyond it a
@@ -177,13 +183,13 @@ class FrontPoint:
     role : str
         ``force optimum``, ``quantity optimum`` or ``epsilon``.
     epsilon : float
-        The limit of the quantity (nan for the two optima) [-].
+        The limit of the quantity (nan for the optima), in its unit.
     force : float
         Verified worst dynamic force ratio in the band, F/F_st (fine grids, numpy) [-].
     quantity : float
-        The quantity by its independent computation [-].
+        The quantity by its independent computation, in its unit.
     quantity_rows : float
-        The quantity from the NLP's rows (numpy, the rows' own grid) [-].
+        The quantity from the NLP's rows (numpy, the rows' own model and grid).
     feasible : bool
         The solve converged, its verified constraints hold and quantity ≤ ε (≥ ε for a quantity
         better when larger) within
