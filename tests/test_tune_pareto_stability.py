@@ -11,7 +11,7 @@ import pytest
 from axleopt.params import CoachParams
 from axleopt.tune import SolverOptions, TuningProblem
 from axleopt.tune.pareto import StabilityQuantity, pareto_front
-from axleopt.tune.pareto_stability import ROW_MARGIN
+from axleopt.tune.pareto.stability import ROW_MARGIN
 from axleopt.tune.stability import coach_critical_speeds
 from axleopt.tune.verify import MET_TOLERANCE
 

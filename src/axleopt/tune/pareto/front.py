@@ -5,7 +5,7 @@ Notes
 The second quantity q is a set of rows of the tuning problem whose limit is ε
 (:class:`FrontQuantity`, pluggable): the ride index here (:class:`RideQuantity`, the random-track
 mean-square rows of :mod:`axleopt.tune.ride`, N_MV from the weighted RMS, worst floor point, load
-case and speed), or the linear critical speed (:class:`~axleopt.tune.pareto_stability.
+case and speed), or the linear critical speed (:class:`~axleopt.tune.pareto.stability.
 StabilityQuantity`, better when larger and without an optimum: its front is described in that
 module). The front is
 
@@ -47,23 +47,19 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
-from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
-from ..model import CoachModel
-from ..params import CoachParams
-from ..results import json_number
-from .coach import build_problem, coach_start_points
-from .multistart import PeakResult, Session, solve_peak_problem
-from .pareto_stability import StabilityQuantity  # noqa: F401  (re-exported)
-from .problem import SolverOptions, TuningProblem
-from .ride import as_objective, with_index_limit
-from .rows import check_design
-from .spec import PeakProblem
-from .verify import MET_TOLERANCE, band_peaks
+from ...errors import InputError
+from ...params import CoachParams
+from ...results import json_number
+from ..coach import build_problem, coach_start_points
+from ..multistart import PeakResult, Session, solve_peak_problem
+from ..problem import SolverOptions, TuningProblem
+from ..spec import PeakProblem
+from ..verify import MET_TOLERANCE, band_peaks
+from .quantities import FrontQuantity, RideQuantity
 
 #: Fewest points of a front.
 MIN_POINTS = 3
@@ -73,105 +69,6 @@ KNEE_MIN_DISTANCE = 1e-3
 #: optimum (an ε below what the neighbour's basin reaches is infeasible there, and Ipopt takes
 #: long to say so).
 NEIGHBOUR_MAX_ITER = 25
-
-
-class FrontQuantity(Protocol):
-    """A quantity traded against the band force: rows of the tuning problem limited by ε.
-
-    ``name`` is its name in CSV/JSON (e.g. ``N_MV_rms``), ``label`` the axis label with its unit,
-    ``method`` how it is verified (one phrase). The front minimises the force subject to
-    quantity ≤ ε, or quantity ≥ ε when ``larger_is_better`` (e.g. a critical speed; its values are
-    stored and shown as they are, not negated). ``end_epsilon`` None: the quantity end is the
-    quantity's optimum (:meth:`minimised`); a number: the quantity has no smooth optimum, ε runs
-    from the force optimum's quantity to this value and the quantity end is the last verified
-    point.
-    """
-
-    name: str
-    label: str
-    method: str
-    larger_is_better: bool
-
-    @property
-    def end_epsilon(self) -> float | None:
-        """The last ε of the front, or None (the quantity optimum ends it)."""
-        ...
-
-    def bind(self, coach: CoachParams, problem: TuningProblem) -> FrontQuantity:
-        """This quantity for the front's coach and (its own) tuning problem."""
-        ...
-
-    def tuning_problem(self, problem: TuningProblem) -> TuningProblem:
-        """The tuning problem with this quantity's rows switched on."""
-        ...
-
-    def limited(self, parts: PeakProblem, eps: float | None) -> PeakProblem:
-        """The problem with quantity ≤ ``eps``; None: without the quantity's rows."""
-        ...
-
-    def minimised(self, parts: PeakProblem) -> PeakProblem:
-        """The problem minimising the quantity (no band objective; only when ``end_epsilon`` is
-        None)."""
-        ...
-
-    def value(self, parts: PeakProblem, x: np.ndarray) -> float:
-        """The quantity of the scaled design ``x`` from the problem's own rows (numpy path)."""
-        ...
-
-    def verified(self, coach: CoachParams, problem: TuningProblem) -> float:
-        """The quantity of a coach by an independent computation."""
-        ...
-
-
-@dataclass(frozen=True)
-class RideQuantity:
-    """The ride index of the random-track ride rows (:mod:`axleopt.tune.ride`): N_MV from the
-    weighted RMS (``index`` "nmv"; EN 12299, a_X = 0) on ``problem.ride_track`` at
-    ``problem.comfort_speeds``, the worst over floor points, speeds and load cases [-]."""
-
-    index: str = "nmv"
-    name: str = "N_MV_rms"
-    label: str = "worst N_MV from the weighted RMS (EN 12299) [-]"
-    method: str = "comfort.ride_indices on its own grid"
-    larger_is_better: bool = False
-
-    def __post_init__(self) -> None:
-        if self.index != "nmv":
-            raise InputError("index", self.index, "the ride front supports nmv")
-
-    @property
-    def end_epsilon(self) -> None:
-        return None
-
-    def bind(self, coach: CoachParams, problem: TuningProblem) -> RideQuantity:
-        return self
-
-    def tuning_problem(self, problem: TuningProblem) -> TuningProblem:
-        # rows normalised by the index 1.0; each ε sets its own limit (with_index_limit)
-        return replace(problem, ride=True, ride_index=self.index, ride_limit=1.0)
-
-    def limited(self, parts: PeakProblem, eps: float | None) -> PeakProblem:
-        ms = [] if eps is None else [with_index_limit(c, eps) for c in parts.mean_square]
-        return PeakProblem(parts.plants, parts.design, parts.sweeps, parts.extra, ms, parts.base)
-
-    def minimised(self, parts: PeakProblem) -> PeakProblem:
-        sweeps = [sw for sw in parts.sweeps if not sw.is_objective]
-        return PeakProblem(parts.plants, parts.design, sweeps, parts.extra,
-                           [as_objective(c) for c in parts.mean_square], parts.base)  # fmt: skip
-
-    def value(self, parts: PeakProblem, x: np.ndarray) -> float:
-        chk = check_design(parts, x)
-        return max(
-            float(c.index_values(r).max()) for c, r in zip(parts.mean_square, chk.ms, strict=True)
-        )
-
-    def verified(self, coach: CoachParams, problem: TuningProblem) -> float:
-        from ..comfort import ride_indices
-        from ..spectra import spectrum_preset
-
-        sp = spectrum_preset(problem.ride_track)
-        return max(float(ride_indices(CoachModel(coach, load).nominal, sp, problem.comfort_speeds,
-                                      p95=False).N_MV_rms.max()) for load in problem.loads)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -568,61 +465,3 @@ def _monotone(ev: _Evaluator, points: list[FrontPoint], options: SolverOptions,
             cand = same
         if cand.feasible and (not loose.feasible or cand.force < loose.force):
             points[k] = cand
-
-
-# ----------------------------------------------------------------------------- outputs
-#: ``generator`` of the output folder of ``axleopt pareto``.
-GENERATOR = "axleopt pareto"
-
-
-def front_section(front: ParetoFront) -> Any:
-    """The front as a section of the comparison page (:class:`axleopt.compare.PageSection`)."""
-    from ..compare import PageSection
-
-    bad = [p for p in front.points if not p.feasible]
-    knee = front.points[front.knee] if front.knee is not None else None
-    if front.quantity_optimum is None:
-        span = (
-            f"{front.quantity} ≥ ε for {len(front.points)} values of ε from the force "
-            "optimum's up to a set end, the last verified point the quantity end"
-        )
-    else:
-        span = (
-            f"{front.quantity} ≤ ε for {len(front.points)} values of ε between the two "
-            "single-objective optima"
-        )
-    text = (
-        f"Worst dynamic force ratio in {front.band[0]:g}-{front.band[1]:g} m/s (both loads, grid "
-        f"{front.band_step / front.verify_factor:g} m/s) against {front.quantity} by "
-        f"ε-constraint: min force s.t. {span}, each solved from its neighbour and verified "
-        f"({front.quantity} by {front.method}). {len(front.front)} points "
-        f"verified" + (f", {len(bad)} not (listed, not drawn)" if bad else "") + ". Knee: the "
-        "point farthest from the chord between the end points, both axes scaled by their ranges"
-        + (f" ({front.quantity} {knee.quantity:.4g}, force {knee.force:.4g})." if knee else
-           ": none (the verified points lie on the chord).")
-    )  # fmt: skip
-    header = ("role", "epsilon", "force_ratio", front.quantity, "verified", "knee")
-    rows = [(r[0], r[1], r[2], r[3], r[5], r[6]) for r in front.rows()]
-    rows += [(name, float("nan"), f, q, True, False) for name, (f, q) in front.others.items()]
-    return PageSection("front", f"Trade-off front: band force against {front.quantity}", text,
-                       header, rows, (("front", "trade-off front", front.plot),),
-                       front.to_dict())  # fmt: skip
-
-
-def write_front(front: ParetoFront, folder: str | Path) -> list[str]:
-    """Write ``front.csv``, ``front.json`` and ``front.png``/``.svg`` into an existing folder;
-    the files written."""
-    import json
-
-    import matplotlib.pyplot as plt
-
-    from ..io import atomic_write_text, save_figure, write_csv
-
-    folder = Path(folder)
-    write_csv(folder / "front.csv", front.header(), front.rows())
-    atomic_write_text(folder / "front.json", json.dumps(front.to_dict(), indent=1))
-    fig = front.plot()
-    for ext in ("png", "svg"):
-        save_figure(fig, folder / f"front.{ext}", dpi=110)
-    plt.close(fig)
-    return ["front.csv", "front.json", "front.png", "front.svg"]

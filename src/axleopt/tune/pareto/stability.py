@@ -40,13 +40,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..errors import InputError
-from ..params import CoachParams
-from ..response import speed_grid
-from ..stability.sensitivity import spectrum_sensitivity
-from .problem import OPERATING_RANGE, STABILITY_LIMIT, STABILITY_SCAN_TOP, TuningProblem
-from .spec import PeakProblem
-from .stability import StabilityConstraint, coach_critical_speeds, soft_min_rows
+from ...errors import InputError
+from ...params import CoachParams
+from ...response import speed_grid
+from ...stability.sensitivity import spectrum_sensitivity
+from ..problem import OPERATING_RANGE, STABILITY_LIMIT, STABILITY_SCAN_TOP, TuningProblem
+from ..spec import PeakProblem
+from ..stability import StabilityConstraint, coach_critical_speeds, soft_min_rows
 
 #: Smallest damping ratio of the ε rows [-] (module notes).
 ROW_MARGIN = 0.0
