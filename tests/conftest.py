@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import signal
+
 import pytest
 
 from axleopt.model import CoachModel
@@ -26,3 +28,15 @@ def model_seed(seed) -> CoachModel:
 @pytest.fixture(scope="session")
 def model_ref(seed_ref) -> CoachModel:
     return CoachModel(seed_ref, "empty")
+
+
+@pytest.fixture
+def sigint_handled():
+    """SIGINT raises KeyboardInterrupt for the test, as in an interactive session, even when the
+    test run itself was started with SIGINT ignored (a background job of a non-interactive shell
+    inherits SIG_IGN; axleopt rightly leaves an ignored signal alone)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import signal
+
 import numpy as np
 
 
@@ -33,3 +35,10 @@ def load_study(name: str):
     sys.modules[name] = module
     spec.loader.exec_module(module)
     return module
+
+
+def default_signals() -> None:
+    """``preexec_fn`` of a child process whose signal handling is under test: SIGINT at its default
+    disposition, so that Python installs its KeyboardInterrupt handler even when the test run was
+    started with SIGINT ignored (a background job of a non-interactive shell)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import default_signals
 
 from axleopt.io import BUILD_MARKER
 from axleopt.params import CoachParams
@@ -115,7 +116,8 @@ def _start_report(out: Path, *extra: str) -> subprocess.Popen:
     src = str(Path(__file__).resolve().parents[1] / "src")
     env["PYTHONPATH"] = src + os.pathsep + env.get("PYTHONPATH", "")
     cmd = [sys.executable, "-m", "axleopt", "report", "--out", str(out), *extra]
-    return subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=default_signals)  # fmt: skip
 
 
 def _wait_for_figures(out: Path, n: int, proc: subprocess.Popen, timeout: float = 120.0) -> Path:

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import casadi as ca
 import pytest
+from helpers import default_signals
 
 from axleopt.params import CoachParams
 from axleopt.signals import Terminated, recording_interrupts, terminate_as_exception
@@ -30,7 +31,8 @@ def _start(*args: str) -> subprocess.Popen:
     env = dict(os.environ, MPLBACKEND="Agg", OPENBLAS_NUM_THREADS="1")
     env["PYTHONPATH"] = SRC + os.pathsep + env.get("PYTHONPATH", "")
     return subprocess.Popen([sys.executable, "-m", "axleopt", *args], env=env, text=True,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=default_signals)  # fmt: skip
 
 
 def _signal_after(proc: subprocess.Popen, marker: str, sig: int, delay: float) -> tuple[str, str]:
@@ -102,7 +104,7 @@ def test_compare_signal_mid_run_leaves_nothing(tmp_path, sig, code, word):
 
 
 # ----------------------------------------------------------------------- in-process pieces
-def test_recorded_interrupt_is_re_raised_after_a_library_swallowed_it():
+def test_recorded_interrupt_is_re_raised_after_a_library_swallowed_it(sigint_handled):
     with recording_interrupts() as rec:
         try:
             os.kill(os.getpid(), signal.SIGINT)
@@ -139,7 +141,7 @@ def _rosenbrock(opts):
     return ca.nlpsol("s", "ipopt", {"x": x, "f": f, "g": x[0] + x[1]}, opts)
 
 
-def test_iteration_callback_reports_progress_and_stops_on_a_signal():
+def test_iteration_callback_reports_progress_and_stops_on_a_signal(sigint_handled):
     lines: list[str] = []
     with recording_interrupts() as rec:
         mon = SolveMonitor(lines.append, rec, interval_s=0.0)
