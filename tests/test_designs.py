@@ -152,8 +152,11 @@ def test_backends_give_identical_tables(serial_run):
     try:
         runs = {"joblib": run_designs(table, FORCE_METRICS, executor=JoblibExecutor(2), chunk_size=5),
                 "dask": run_designs(table, FORCE_METRICS, executor=ex, chunk_size=5)}  # fmt: skip
+        # the workers run without Dask's MALLOC_TRIM_THRESHOLD_ (a 2-3x slower numpy there)
+        trim = ex.client.run(lambda: __import__("os").environ.get("MALLOC_TRIM_THRESHOLD_"))
     finally:
         ex.close()
+    assert set(trim.values()) == {None}, trim
     for name, r in runs.items():
         assert r.backend == name and r.workers == 2
         assert np.array_equal(r.values, serial_run.values, equal_nan=True), name

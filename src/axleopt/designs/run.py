@@ -151,6 +151,27 @@ class JoblibExecutor:
         pass
 
 
+def worker_environ() -> dict[str, Any]:
+    """Dask's environment of new worker processes (``distributed.nanny.pre-spawn-environ``)
+    without ``MALLOC_TRIM_THRESHOLD_``.
+
+    Notes
+    -----
+    Dask sets ``MALLOC_TRIM_THRESHOLD_=65536`` for its workers by default, to hand freed memory
+    back to the system. Setting it switches off glibc's dynamic mmap threshold, so every array
+    above 128 KiB of the batched sweeps is mapped and faulted in afresh: measured on the project
+    machine, a design's forces took 48 ms in such a worker against 16-22 ms in this process. Workers
+    of a cluster started elsewhere (``--scheduler``) should be started without it too
+    (docs/designs.md).
+    """
+    import dask
+    import distributed  # noqa: F401  (loads the distributed defaults into dask.config)
+
+    env = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}) or {})
+    env.pop("MALLOC_TRIM_THRESHOLD_", None)
+    return env
+
+
 class DaskExecutor:
     """Chunks on a Dask distributed cluster: the scheduler at ``address`` (``tcp://host:8786``),
     or a :class:`distributed.LocalCluster` of ``local_workers`` processes (one thread each) on
@@ -173,13 +194,15 @@ class DaskExecutor:
     @property
     def client(self) -> Any:
         if self._client is None:
+            import dask
             from distributed import Client, LocalCluster
 
             if self.local_workers is not None:
-                self._cluster = LocalCluster(
-                    n_workers=self.local_workers, threads_per_worker=1, processes=True,
-                    host="127.0.0.1", dashboard_address=None,
-                )  # fmt: skip
+                with dask.config.set({"distributed.nanny.pre-spawn-environ": worker_environ()}):
+                    self._cluster = LocalCluster(
+                        n_workers=self.local_workers, threads_per_worker=1, processes=True,
+                        host="127.0.0.1", dashboard_address=None,
+                    )  # fmt: skip
                 self._client = Client(self._cluster)
             else:
                 try:
