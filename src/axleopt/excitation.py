@@ -280,25 +280,12 @@ def read_track_toml(path: str) -> HarmonicTrack:
     amplitude = 0.003        # [m or rad] at v = 0
     amplitude_per_speed = 0  # [m/(m/s) or rad/(m/s)], optional
     """
-    import sys
     from pathlib import Path
 
-    if sys.version_info >= (3, 11):
-        import tomllib
-    else:  # pragma: no cover
-        import tomli as tomllib
+    from .io import read_toml_file
     from .validate import check_name, check_sequence_length
 
-    try:
-        doc = tomllib.loads(Path(path).read_text(encoding="utf-8-sig"))  # a BOM is allowed
-    except OSError as exc:
-        raise InputError("track", path, f"cannot be read: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise InputError("track", path, "is not UTF-8 text (a binary file?)") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError("track", path, f"is not valid TOML: {exc}") from None
-    except RecursionError:
-        raise InputError("track", path, "is nested too deeply to be a track file") from None
+    doc = read_toml_file(path, "track", "track file")
     unknown = set(doc) - {"name", "harmonic"}
     if unknown:
         key = sorted(unknown)[0]

@@ -490,3 +490,27 @@ def output_folder(
     except BaseException:
         discard_build_dir(tmp)
         raise
+
+
+def read_toml_file(path: str | Path, field: str, what: str = "file") -> dict[str, Any]:
+    """The table of a TOML file; every way of failing is an :class:`InputError` naming ``field``
+    (the option or key that gave the path): unreadable, not UTF-8, not TOML, nested too deeply. A
+    UTF-8 byte-order mark is allowed. ``what`` names the file kind in the last message."""
+    import sys
+
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # pragma: no cover
+        import tomli as tomllib
+    try:
+        text = Path(path).read_text(encoding="utf-8-sig")
+    except OSError as exc:
+        raise InputError(field, str(path), f"cannot be read: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise InputError(field, str(path), "is not UTF-8 text (a binary file?)") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(field, str(path), f"is not valid TOML: {exc}") from None
+    except RecursionError:
+        raise InputError(field, str(path), f"is nested too deeply to be a {what}") from None

@@ -46,7 +46,6 @@ References
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -56,11 +55,7 @@ import numpy as np
 from scipy.interpolate import PPoly
 
 from ..errors import InputError
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
+from ..io import read_toml_file
 
 #: Segment kinds.
 KINDS: tuple[str, ...] = ("straight", "transition", "curve")
@@ -392,12 +387,7 @@ class Alignment:
     def read_toml(cls, path: str | Path, field: str = "--alignment") -> Alignment:
         """Read an alignment TOML file (see docs/curving.md for the layout)."""
         path = Path(path)
-        try:
-            doc = tomllib.loads(path.read_text(encoding="utf-8-sig"))
-        except OSError as exc:
-            raise InputError(field, str(path), f"cannot be read: {exc.strerror}") from None
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise InputError(field, str(path), f"is not valid TOML: {exc}") from None
+        doc = read_toml_file(path, field, "alignment file")
         return cls.from_mapping(doc, source=str(path))
 
     def describe(self) -> list[dict[str, Any]]:

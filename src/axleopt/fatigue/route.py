@@ -23,7 +23,6 @@ the route. The route's damage per km is Σ share·D/km of its legs.
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,6 +34,7 @@ from ..curving.alignment import MAX_CANT, Alignment
 from ..curving.transit import curve_transit
 from ..dynamic_factor import SEED_GEAR_FORCE, SEED_MOTOR_WEIGHT, AxleGeometry, static_moment
 from ..errors import InputError
+from ..io import read_toml_file
 from ..model import FORCE_NAMES, CoachModel
 from ..params import CoachParams
 from ..results import ResultExport
@@ -48,11 +48,6 @@ from .stress import (
     rotating_stress,
     section_moment,
 )
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 
 @dataclass(frozen=True)
@@ -165,12 +160,7 @@ class Route:
     @classmethod
     def read_toml(cls, path: str | Path, field: str = "--route") -> Route:
         path = Path(path)
-        try:
-            doc = tomllib.loads(path.read_text(encoding="utf-8-sig"))
-        except OSError as exc:
-            raise InputError(field, str(path), f"cannot be read: {exc.strerror}") from None
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise InputError(field, str(path), f"is not valid TOML: {exc}") from None
+        doc = read_toml_file(path, field, "route file")
         return cls.from_mapping(doc, source=str(path))
 
 
